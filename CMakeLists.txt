@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(chute VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+# No -ffast-math: bit-for-bit reproducibility and IEEE NaN tripwires need strict FP.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(CHUTE_BUILD_TESTS "Build the test suite" ON)
+option(CHUTE_NATIVE "Tune for the build machine (-march=native)" OFF)
+if(CHUTE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GSL REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(MPI COMPONENTS CXX)
+find_package(SUNDIALS 6 REQUIRED)
+
+# Code version recorded in every output file.
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE CHUTE_GIT_VERSION
+                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT CHUTE_GIT_VERSION)
+  set(CHUTE_GIT_VERSION "unknown")
+endif()
+configure_file(dem/include/chute/common/version.hpp.in
+               ${CMAKE_BINARY_DIR}/generated/chute/common/version.hpp @ONLY)
+
+# Header-only pieces shared by all three parts: errors, version, the wall-friction law.
+add_library(chute_common INTERFACE)
+target_include_directories(chute_common INTERFACE ${CMAKE_SOURCE_DIR}/dem/include
+                                                  ${CMAKE_BINARY_DIR}/generated)
+
+add_subdirectory(dem)
+add_subdirectory(calibration)
+add_subdirectory(continuum)
+
+# One executable, subcommands registered by each part (thin mains; libraries compute).
+add_executable(chute dem/apps/chute.cpp ${CHUTE_CLI_SOURCES})
+target_link_libraries(chute PRIVATE chute_dem chute_calibration chute_continuum CLI11::CLI11)
+
+if(CHUTE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

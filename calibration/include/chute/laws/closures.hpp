@@ -1,0 +1,80 @@
+#pragma once
+// The closure laws of the confined chute, defined once: calibration fits them, the continuum
+// model evaluates them. Units D = m = g = 1; angles in radians.
+//
+// Paper: "High-speed confined granular flows down inclines revisited" (shared/paper), section 6
+// (sidewall and basal friction) for mu(Fr) and section 3 for the V_L scaling law.
+#include <cmath>
+#include <string>
+
+namespace chute::laws {
+
+/// Froude number Fr = V / sqrt(g H cos(theta)) (paper, sec. 6). H is the holdup.
+inline double froude(double velocity, double holdup, double theta) noexcept {
+  return velocity / std::sqrt(holdup * std::cos(theta));
+}
+
+/// Wall-friction law mu(Fr) = mu_min + (mu_sat - mu_min) / (1 + Fr0/Fr) (paper, sec. 6, eq. for
+/// mu_b and mu_w). Written as mu_min + (mu_sat - mu_min) Fr/(Fr + Fr0) so Fr -> 0 needs no
+/// division by zero (mu(0) = mu_min).
+struct WallFriction {
+  double mu_min = 0.22;
+  double mu_sat = 0.593;
+  double fr0 = 5.46;
+
+  double operator()(double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return mu_min + (mu_sat - mu_min) * f / (f + fr0);
+  }
+  /// d mu / d Fr, for analytic Jacobians.
+  double d_dfr(double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return (mu_sat - mu_min) * fr0 / ((f + fr0) * (f + fr0));
+  }
+};
+
+/// Mean-velocity scaling V_L / sqrt(gD) = (H/D)^alpha (A + B sin(theta)) (paper, sec. 3).
+struct ScalingLaw {
+  double alpha = 0.2;
+  double a = -48.0; // the paper prints A = 147, B = -48; as printed V_L falls with theta, so
+  double b = 147.0; // the built-in default takes them swapped (see README, "paper constants").
+  double velocity(double holdup, double theta) const noexcept {
+    return std::pow(holdup, alpha) * (a + b * std::sin(theta));
+  }
+};
+
+/// Boundary velocity closure V_boundary = slope * V_L / (H/D)^alpha + intercept (paper, sec. 6:
+/// V_b and V_w scale with V_L / H^alpha).
+struct BoundaryVelocity {
+  double slope = 1.0;
+  double intercept = 0.0;
+  double alpha = 0.2;
+  double operator()(double mean_velocity, double holdup) const noexcept {
+    return slope * mean_velocity / std::pow(holdup, alpha) + intercept;
+  }
+  double d_dv(double holdup) const noexcept { return slope / std::pow(holdup, alpha); }
+};
+
+/// Side-wall load ratio lambda = F_y,walls / (M g cos(theta)).
+/// Hydrostatic value lambda_h = H / (phi W) (an isotropic column of height H/phi against both
+/// walls). The agitated flows load the walls more; the calibrated form is
+///   lambda = lambda_h * (c0 + c1 * Fr^p),  Fr = V_L / sqrt(g H cos(theta)).
+/// c0 = 1, c1 = 0 is the hydrostatic default.
+struct WallLoad {
+  double phi = 0.6; // packing fraction of the hydrostatic column
+  double c0 = 1.0;
+  double c1 = 0.0;
+  double p = 1.0;
+  double hydrostatic(double holdup, double width) const noexcept { return holdup / (phi * width); }
+  double operator()(double holdup, double width, double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return hydrostatic(holdup, width) * (c0 + c1 * std::pow(f, p));
+  }
+  double d_dfr(double holdup, double width, double fr) const noexcept {
+    const double f = fr <= 0.0 ? 0.0 : fr;
+    if (c1 == 0.0 || f == 0.0) return p == 1.0 ? hydrostatic(holdup, width) * c1 : 0.0;
+    return hydrostatic(holdup, width) * c1 * p * std::pow(f, p - 1.0);
+  }
+};
+
+} // namespace chute::laws

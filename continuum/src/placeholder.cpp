@@ -1,0 +1,1 @@
+#include "chute/laws/closures.hpp"

@@ -1,0 +1,16 @@
+#pragma once
+// Each part adds its subcommands here: one line per part. Callbacks throw chute::InputError
+// (exit 2) or chute::RunError (exit 1).
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <vector>
+
+namespace chute::cli {
+void add_dem_commands(CLI::App& app);       // dem/apps/dem_commands.cpp
+void add_calibrate_commands(CLI::App& app); // calibration/apps/calibrate_commands.cpp
+void add_continuum_commands(CLI::App& app); // continuum/apps/continuum_commands.cpp
+
+inline std::vector<std::function<void(CLI::App&)>> registry() {
+  return {add_dem_commands, add_calibrate_commands, add_continuum_commands};
+}
+} // namespace chute::cli

@@ -1,0 +1,1 @@
+#include "chute/runfile/summary.hpp"
