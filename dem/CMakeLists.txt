@@ -1,7 +1,7 @@
 file(GLOB CHUTE_DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(chute_dem ${CHUTE_DEM_SOURCES})
 target_include_directories(chute_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
+target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus CLI11::CLI11
                                        hdf5::hdf5)
 file(GLOB _cli CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_commands.cpp)
 set(CHUTE_CLI_SOURCES ${CHUTE_CLI_SOURCES} ${_cli} PARENT_SCOPE)
@@ -11,3 +11,11 @@ add_library(chute_runfile runfile/summary.cpp)
 target_include_directories(chute_runfile PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(chute_runfile PUBLIC chute_common hdf5::hdf5)
 target_link_libraries(chute_dem PUBLIC chute_runfile)
+
+# The embedded default scene is scenes/default.toml, compiled in (one source of truth).
+file(READ ${CMAKE_SOURCE_DIR}/scenes/default.toml CHUTE_DEFAULT_SCENE)
+file(WRITE ${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp.in
+     "#pragma once\nnamespace chute::dem {\ninline constexpr const char* kDefaultSceneText = R\"chute_scene(@CHUTE_DEFAULT_SCENE@)chute_scene\";\n}\n")
+configure_file(${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp.in
+               ${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenes/default.toml)

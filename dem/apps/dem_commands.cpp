@@ -1,4 +1,123 @@
+// `chute dem ...`: parse, validate, call the engine, print. No physics here.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "chute/common/error.hpp"
+#include "chute/dem/collide.hpp"
+#include "chute/dem/run_driver.hpp"
+#include "chute/dem/scene.hpp"
+#include "chute/dem/units.hpp"
 #include "cli_registry.hpp"
+
 namespace chute::cli {
-void add_dem_commands(CLI::App& app) { (void)app; }
+namespace {
+
+dem::Scene scene_from(const std::string& path, const std::vector<std::string>& sets) {
+  return path.empty() ? dem::default_scene(sets) : dem::load_scene_file(path, sets);
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os << std::setprecision(12) << v;
+  return os.str();
+}
+
+void add_collide(CLI::App& dem) {
+  struct Opts {
+    std::string scene, pair = "grain-grain";
+    std::vector<std::string> sets;
+    double speed = 1.0, angle_deg = 0.0, phase = 0.5;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = dem.add_subcommand("collide", "One isolated binary impact with the scene's coefficients, "
+                                          "compared with Walton's three-parameter model");
+  c->add_option("scene", o->scene, "scene file (default: the embedded default scene)");
+  c->add_option("--pair", o->pair, "grain-grain or grain-wall")
+      ->check(CLI::IsMember({"grain-grain", "grain-wall"}));
+  c->add_option("--speed", o->speed, "relative impact speed [sqrt(gD)], > 0");
+  c->add_option("--angle-deg", o->angle_deg,
+                "angle between impact velocity and contact normal [deg], [0, 90)");
+  c->add_option("--phase", o->phase, "where contact onset falls between steps, [0, 1)");
+  c->add_option("--set", o->sets, "override a scene key: key=value (repeatable)");
+  c->add_flag("--json", o->json, "print JSON");
+  c->callback([o] {
+    if (!(o->speed > 0) || !std::isfinite(o->speed))
+      throw InputError(out_of_range_message("--speed", std::to_string(o->speed), "(0, inf)"));
+    if (!(o->angle_deg >= 0 && o->angle_deg < 90))
+      throw InputError(out_of_range_message("--angle-deg", std::to_string(o->angle_deg), "[0, 90)"));
+    if (!(o->phase >= 0 && o->phase < 1))
+      throw InputError(out_of_range_message("--phase", std::to_string(o->phase), "[0, 1)"));
+    const dem::Scene s = scene_from(o->scene, o->sets);
+    const dem::DerivedContacts d = dem::derive_contacts(s);
+    const bool wall = o->pair == "grain-wall";
+    const dem::ContactCoefficients& cc = wall ? d.wall : d.grain;
+    const auto r = dem::simulate_impact(cc, wall ? dem::ContactType::GrainWall : dem::ContactType::GrainGrain,
+                                        o->speed, dem::deg_to_rad(o->angle_deg), d.dt, o->phase);
+    if (o->json) {
+      std::cout << "{\"pair\": \"" << o->pair << "\", \"speed\": " << json_number(o->speed)
+                << ", \"angle_deg\": " << json_number(o->angle_deg)
+                << ", \"psi\": " << json_number(r.psi)
+                << ", \"restitution\": " << json_number(r.restitution)
+                << ", \"target_restitution\": " << json_number(cc.e_target)
+                << ", \"tangential_restitution\": " << json_number(r.tangential_restitution)
+                << ", \"walton_tangential_restitution\": " << json_number(r.walton_beta)
+                << ", \"walton_psi_star\": " << json_number(r.psi_star)
+                << ", \"spin_i\": " << json_number(r.spin_i) << ", \"spin_j\": " << json_number(r.spin_j)
+                << ", \"energy_in\": " << json_number(r.energy_in)
+                << ", \"energy_out\": " << json_number(r.energy_out)
+                << ", \"max_energy_ratio\": " << json_number(r.max_energy_ratio)
+                << ", \"steps\": " << r.steps << ", \"dt\": " << json_number(d.dt)
+                << ", \"kn\": " << json_number(cc.kn) << ", \"gamma_n\": " << json_number(cc.gamma_n)
+                << ", \"kt\": " << json_number(cc.kt) << ", \"gamma_t\": " << json_number(cc.gamma_t)
+                << ", \"mu\": " << json_number(cc.mu) << "}\n";
+      return;
+    }
+    std::cout << std::setprecision(6) << o->pair << " impact at speed " << o->speed << ", angle "
+              << o->angle_deg << " deg (psi = " << r.psi << "), dt = " << d.dt << ", " << r.steps
+              << " steps\n"
+              << "  normal restitution      " << r.restitution << "   (target " << cc.e_target << ")\n"
+              << "  tangential restitution  " << r.tangential_restitution << "   (Walton: "
+              << r.walton_beta << ", psi* = " << r.psi_star << ")\n"
+              << "  spins after             " << r.spin_i << ", " << r.spin_j << "\n"
+              << "  kinetic energy          " << r.energy_in << " -> " << r.energy_out << "\n";
+  });
+}
+
+void add_run(CLI::App& dem) {
+  auto o = std::make_shared<dem::RunOptions>();
+  auto* c = dem.add_subcommand("run", "Run a chute scene (no SCENE: the embedded default, the "
+                                      "paper's geometry at H = 6, theta = 27 deg)");
+  c->add_option("scene", o->scene_path, "scene file (TOML)");
+  c->add_option("-o,--output", o->output, "run file (HDF5)");
+  c->add_option("--set", o->overrides, "override a scene key: key=value (repeatable)");
+  c->add_option("--threads", o->threads, "OpenMP threads (overrides run.threads)");
+  c->add_option("--resume", o->resume, "continue the run in this file");
+  c->add_flag("--quiet", o->quiet, "no progress output");
+  c->callback([o] { dem::run_command(*o); });
+}
+
+void add_keys(CLI::App& dem) {
+  auto* c = dem.add_subcommand("keys", "List every scene key with its type, default and range");
+  c->callback([] {
+    for (const auto& k : dem::scene_key_docs())
+      std::cout << std::left << std::setw(34) << k.key << " " << std::setw(10) << k.type << " "
+                << std::setw(14) << k.default_value << " " << k.range << "\n    " << k.doc << "\n";
+  });
+}
+
+} // namespace
+
+void add_dem_commands(CLI::App& app) {
+  auto* dem = app.add_subcommand("dem", "The discrete element simulator of the confined chute");
+  dem->require_subcommand(1);
+  add_run(*dem);
+  add_collide(*dem);
+  add_keys(*dem);
+  dem::add_more_dem_commands(*dem);
+}
+
 } // namespace chute::cli

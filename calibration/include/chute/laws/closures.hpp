@@ -31,6 +31,18 @@ struct WallFriction {
     const double f = fr < 0.0 ? 0.0 : fr;
     return (mu_sat - mu_min) * fr0 / ((f + fr0) * (f + fr0));
   }
+  /// Saturation fraction s = Fr/(Fr + Fr0) in [0, 1): mu = mu_min + (mu_sat - mu_min) s.
+  double saturation(double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return f / (f + fr0);
+  }
+  /// Partial derivatives with respect to the parameters (analytic Jacobians of the fit).
+  double d_dmu_min(double fr) const noexcept { return 1.0 - saturation(fr); }
+  double d_dmu_sat(double fr) const noexcept { return saturation(fr); }
+  double d_dfr0(double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return -(mu_sat - mu_min) * f / ((f + fr0) * (f + fr0));
+  }
 };
 
 /// Mean-velocity scaling V_L / sqrt(gD) = (H/D)^alpha (A + B sin(theta)) (paper, sec. 3).
@@ -40,6 +52,14 @@ struct ScalingLaw {
   double b = 147.0; // the built-in default takes them swapped (see README, "paper constants").
   double velocity(double holdup, double theta) const noexcept {
     return std::pow(holdup, alpha) * (a + b * std::sin(theta));
+  }
+  /// Partial derivatives with respect to the parameters (analytic Jacobians of the fit).
+  double d_dalpha(double holdup, double theta) const noexcept {
+    return std::log(holdup) * velocity(holdup, theta);
+  }
+  double d_da(double holdup, double /*theta*/) const noexcept { return std::pow(holdup, alpha); }
+  double d_db(double holdup, double theta) const noexcept {
+    return std::pow(holdup, alpha) * std::sin(theta);
   }
 };
 
@@ -74,6 +94,11 @@ struct WallLoad {
     const double f = fr <= 0.0 ? 0.0 : fr;
     if (c1 == 0.0 || f == 0.0) return p == 1.0 ? hydrostatic(holdup, width) * c1 : 0.0;
     return hydrostatic(holdup, width) * c1 * p * std::pow(f, p - 1.0);
+  }
+  /// The load ratio relative to hydrostatic, lambda / lambda_h = c0 + c1 Fr^p (what is fitted).
+  double relative(double fr) const noexcept {
+    const double f = fr < 0.0 ? 0.0 : fr;
+    return c0 + c1 * std::pow(f, p);
   }
 };
 

@@ -1,0 +1,153 @@
+#pragma once
+// The fits of the calibration (issue 6): the wall-friction law mu(Fr), the mean-velocity
+// scaling law, the boundary-velocity and slip relations, and the side-wall load. Each returns
+// a FitResult whose ok() says whether the numbers may be used.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "chute/calibration/data.hpp"
+#include "chute/calibration/nlinear_fit.hpp"
+#include "chute/laws/closures.hpp"
+
+namespace chute::calibration {
+
+/// The paper's constants, printed alongside every fit (BRIEF, "paper constants").
+namespace paper {
+inline constexpr double mu_min = 0.22, fr0 = 5.46, mu_sat = 0.593;
+inline constexpr double alpha = 0.2, a = -48.0, b = 147.0; // a, b swapped w.r.t. the print
+inline constexpr double boundary_slope = 1.0, boundary_intercept = 0.0;
+inline constexpr double slip_slope = 9.95, slip_intercept = -9.95 * 1.86; // Fr_b = 9.95 (x - 1.86)
+inline constexpr double wall_phi = 0.6, wall_c0 = 1.0, wall_c1 = 0.0;
+} // namespace paper
+
+// ---------------------------------------------------------------- 1. mu(Fr)
+/// Residual of mu(Fr) = mu_min + (mu_sat - mu_min) Fr / (Fr + Fr0) (paper, sec. 6, eq. "fit").
+/// Internal parameters (mu_min, ln Fr0[, mu_sat]): the logarithm keeps Fr0 > 0 whatever the
+/// start; the covariance is mapped back to Fr0 (first order, exact at the optimum).
+class FrictionResidual final : public Residual {
+public:
+  /// mu_sat_fixed: NaN = free (3 parameters), else held at this value (2 parameters).
+  FrictionResidual(std::vector<double> fr, std::vector<double> mu, double mu_sat_fixed);
+  std::size_t n() const override { return fr_.size(); }
+  std::size_t p() const override { return free_sat_ ? 3 : 2; }
+  std::vector<std::string> names() const override;
+  void evaluate(const double* u, double* f) const noexcept override;
+  void jacobian(const double* u, double* jac) const noexcept override;
+  bool has_fvv() const override { return true; }
+  void fvv(const double* u, const double* v, double* out) const noexcept override;
+  void to_physical(const double* u, double* x, double* dxdu) const noexcept override;
+  void to_internal(const double* x, double* u) const noexcept override;
+  double identifiability_scale(std::size_t j, const double* x) const noexcept override;
+  laws::WallFriction law(const double* u) const noexcept;
+
+private:
+  std::vector<double> fr_, mu_;
+  double mu_sat_;
+  bool free_sat_;
+};
+
+struct FrictionOptions {
+  std::optional<double> mu_sat;             ///< fixed value; nullopt = free
+  std::optional<std::vector<double>> start; ///< mu_min, fr0[, mu_sat]; default: a grid search
+  FitOptions fit;
+  /// The fit is not identifiable when the data span less than this fraction of the transition
+  /// s = Fr/(Fr + Fr0) from mu_min (s = 0) to mu_sat (s = 1): Fr0 would be set by extrapolation
+  /// (all Fr << Fr0, all Fr >> Fr0, or a single Fr).
+  double min_transition_coverage = 0.1;
+};
+
+/// Fits mu(Fr) to the points. The result has parameters mu_min, fr0, mu_sat (mu_sat marked fixed
+/// with stderr 0 when held) and a 3x3 covariance in that order. Throws InputError when there are
+/// not more points than free parameters.
+FitResult fit_friction(const std::vector<FrictionPoint>& points, const FrictionOptions& options,
+                       const std::string& model = "friction");
+laws::WallFriction friction_law(const FitResult& r);
+
+/// Do the basal and side-wall fits describe one law (the paper's collapse)? chi2 of the
+/// parameter difference with the summed covariances, over the free parameters.
+struct CollapseTest {
+  double chi2 = 0.0;
+  std::size_t dof = 0;
+  double p_value = 1.0;
+  std::string summary;
+};
+CollapseTest collapse_test(const FitResult& basal, const FitResult& wall);
+
+// ---------------------------------------------------------------- 2. V_L scaling
+/// Residual of V_L = H^alpha (a + b sin theta) (paper, sec. 3). Parameters alpha, a, b.
+class ScalingResidual final : public Residual {
+public:
+  ScalingResidual(std::vector<ScalingPoint> pts);
+  std::size_t n() const override { return pts_.size(); }
+  std::size_t p() const override { return 3; }
+  std::vector<std::string> names() const override { return {"alpha", "a", "b"}; }
+  void evaluate(const double* x, double* f) const noexcept override;
+  void jacobian(const double* x, double* jac) const noexcept override;
+  bool has_fvv() const override { return true; }
+  void fvv(const double* x, const double* v, double* out) const noexcept override;
+  double identifiability_scale(std::size_t j, const double* x) const noexcept override;
+
+private:
+  std::vector<ScalingPoint> pts_;
+};
+
+struct ScalingOptions {
+  std::optional<double> alpha;              ///< fixed exponent (the fit is then linear in a, b)
+  std::optional<std::vector<double>> start; ///< alpha, a, b
+  FitOptions fit;
+};
+FitResult fit_scaling(const std::vector<ScalingPoint>& points, const ScalingOptions& options = {});
+laws::ScalingLaw scaling_law(const FitResult& r);
+
+// ---------------------------------------------------------------- 3. linear relations
+/// Weighted straight line y = slope x + intercept in closed form (centred normal equations),
+/// with the same covariance scaling and conditioning check as the nonlinear path.
+FitResult fit_line(const std::vector<double>& x, const std::vector<double>& y,
+                   const std::vector<double>& sigma, const std::string& model,
+                   const FitOptions& options = {});
+/// The same line through the GSL wrapper (used by the tests to cross-check fit_line).
+FitResult fit_line_gsl(const std::vector<double>& x, const std::vector<double>& y,
+                       const std::vector<double>& sigma, const std::string& model,
+                       const FitOptions& options = {});
+
+/// V_b (or V_w) against V_L / H^alpha (paper, eq. vbw_eq). Runs without the keys are skipped.
+FitResult fit_boundary_velocity(const std::vector<runfile::RunSummary>& runs, Boundary which,
+                                double alpha, std::vector<SkippedInput>& skipped);
+/// Fr_b against g_b / sqrt(T_b) (paper, sec. 6: Fr_b ~ 9.95 (g_b/sqrt(T_b) - 1.86)), only points
+/// with Fr_b >= min_fr (the paper: the correlation fails below Fr ~ 2, dense flows).
+FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
+                   std::vector<SkippedInput>& skipped);
+
+// ---------------------------------------------------------------- 4. wall load
+/// lambda / lambda_h = c0 + c1 Fr^p with lambda_h = H/(phi W), Fr = V_L / sqrt(g H cos theta)
+/// (closures.hpp WallLoad). p is kept free only when that fit converges, is identifiable and
+/// has stderr(p) < p_free_max_rel |p|; otherwise p is fixed at 1 or 2, whichever gives the lower
+/// chi2 (the fit is then linear in c0, c1). The choice and the reason are in the warnings.
+struct WallLoadOptions {
+  double phi = 0.6;
+  double p_free_max_rel = 0.25;
+  FitOptions fit;
+};
+FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const WallLoadOptions& options,
+                        std::vector<SkippedInput>& skipped);
+
+// ---------------------------------------------------------------- all closures
+struct ClosureOptions {
+  FrictionOptions friction;
+  double slip_min_fr = 2.0;
+  WallLoadOptions wall_load;
+};
+/// Everything the reduced model needs. A fit with no data is absent (and listed in `notes`); a
+/// fit with data that fails is present with ok() == false.
+struct Closures {
+  std::optional<FitResult> friction, friction_basal, friction_wall;
+  std::optional<CollapseTest> collapse;
+  std::optional<FitResult> scaling, boundary_basal, boundary_wall, slip, wall_load;
+  double alpha_used = paper::alpha; ///< exponent of V_L/H^alpha in the boundary-velocity fits
+  std::vector<std::string> notes;
+  std::vector<SkippedInput> skipped;
+};
+Closures fit_closures(const InputSet& inputs, const ClosureOptions& options);
+
+} // namespace chute::calibration

@@ -1,0 +1,58 @@
+#pragma once
+/// @file
+/// @brief The closures the continuum model is run with: read from a calibration file (TOML,
+/// format in README "Calibration file") or the built-in `paper` set. Any table the file lacks takes
+/// its documented default, and `notes` says which.
+#include <string>
+#include <vector>
+
+#include "chute/laws/closures.hpp"
+
+namespace chute::continuum {
+
+/// Depth-averaged bulk rheology of the transverse model (README "Transverse model"): a mu(I) law
+/// mu(I) = mu_s + (mu_2 - mu_s) I / (I + I0) (Jop, Forterre & Pouliquen 2006 form, glass-bead
+/// constants as the default) regularised at zero shear rate by |s| -> sqrt(s^2 + eps^2).
+/// Optional table [rheology] (mu_s, mu_2, i0, shear_rate_reg) in a calibration file.
+struct Rheology {
+  double mu_s = 0.38;
+  double mu_2 = 0.64;
+  double i0 = 0.279;
+  double shear_rate_reg = 1e-3; // eps, in sqrt(g/D)
+  double mu(double i) const noexcept { return mu_s + (mu_2 - mu_s) * i / (i + i0); }
+  double d_di(double i) const noexcept { return (mu_2 - mu_s) * i0 / ((i + i0) * (i + i0)); }
+};
+
+/// Fr_b = slope * g_b / sqrt(T_b) + intercept (paper, sec. 6). Carried for completeness; the
+/// model does not resolve g_b or T_b, so predictions do not use it.
+struct SlipLaw {
+  double slope = 9.95;
+  double intercept = -18.5;
+};
+
+struct Calibration {
+  std::string source = "paper"; // "paper" or the file path
+  chute::laws::WallFriction friction_basal;
+  chute::laws::WallFriction friction_wall;
+  chute::laws::ScalingLaw scaling; // the paper's V_L law: a reference, not a model input
+  chute::laws::BoundaryVelocity basal_velocity;
+  chute::laws::BoundaryVelocity wall_velocity;
+  SlipLaw slip;
+  chute::laws::WallLoad wall_load;
+  Rheology rheology;
+  /// One line per closure that took a default, e.g. "wall_load: absent; hydrostatic default ...".
+  std::vector<std::string> notes;
+};
+
+/// The paper's published constants (BRIEF / README "paper constants"), with the hydrostatic wall
+/// load and the default rheology, which the paper does not give (noted).
+Calibration paper_calibration();
+
+/// Reads a calibration file. Throws chute::InputError naming the file, key, value and allowed
+/// range for a missing file, a wrong format, a newer format version or a value out of range.
+Calibration read_calibration(const std::string& path);
+
+/// "paper" -> paper_calibration(), anything else -> read_calibration(spec).
+Calibration load_calibration(const std::string& spec);
+
+} // namespace chute::continuum

@@ -1,0 +1,172 @@
+#include "chute/continuum/calibration.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "chute/common/error.hpp"
+
+namespace chute::continuum {
+namespace {
+
+constexpr const char* kHydrostaticNote =
+    "wall_load: hydrostatic default lambda = H/(phi W), phi = 0.6, c0 = 1, c1 = 0";
+constexpr const char* kRheologyNote =
+    "rheology: default mu(I) (mu_s 0.38, mu_2 0.64, I0 0.279, eps 1e-3; used by the transverse "
+    "model only)";
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+// One table of a calibration file, with the file name for messages.
+struct Table {
+  const toml::table* t;
+  std::string file;
+  std::string name;
+
+  double number(const char* key) const {
+    const toml::node* n = t->get(key);
+    if (!n)
+      throw InputError(file + ": [" + name + "] has no '" + key + "' (required in this table)");
+    auto v = n->value<double>();
+    if (!v || !std::isfinite(*v))
+      throw InputError(file + ": [" + name + "] " + key + " is not a finite number");
+    return *v;
+  }
+  double number_in(const char* key, double lo, double hi, const char* allowed) const {
+    const double v = number(key);
+    if (!(v >= lo && v <= hi))
+      throw InputError(out_of_range_message(file + ": [" + name + "] " + key, fmt(v), allowed));
+    return v;
+  }
+};
+
+chute::laws::WallFriction read_friction(const Table& t) {
+  chute::laws::WallFriction f;
+  f.mu_min = t.number_in("mu_min", 0.0, 10.0, "[0, 10]");
+  f.fr0 = t.number_in("fr0", 1e-12, 1e12, "(0, 1e12]");
+  f.mu_sat = t.number_in("mu_sat", f.mu_min, 10.0, "[mu_min, 10]");
+  return f;
+}
+
+} // namespace
+
+Calibration paper_calibration() {
+  Calibration c;
+  c.source = "paper";
+  // Paper sec. 6, eq. (fit): one mu(Fr) for base and side walls, mu_g = 0.593 the saturation.
+  c.friction_basal = {0.22, 0.593, 5.46};
+  c.friction_wall = c.friction_basal;
+  // Paper sec. 3: V_L = H^0.2 (A + B sin theta); printed A = 147, B = -48, taken swapped.
+  c.scaling = {0.2, -48.0, 147.0};
+  // Paper eq. (vbw_eq): V_b = V_w = V_L / H^0.2.
+  c.basal_velocity = {1.0, 0.0, 0.2};
+  c.wall_velocity = {1.0, 0.0, 0.2};
+  c.slip = {9.95, -18.5};
+  c.wall_load = {}; // hydrostatic
+  c.notes = {"paper: scaling constants A, B taken swapped (a = -48, b = 147) so V_L rises with "
+             "theta",
+             kHydrostaticNote, kRheologyNote};
+  return c;
+}
+
+Calibration read_calibration(const std::string& path) {
+  if (!std::filesystem::exists(path))
+    throw InputError("--calib " + path + ": no such file (give a calibration file or 'paper')");
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << path << ": not valid TOML: " << e.description() << " (line " << e.source().begin.line
+       << ")";
+    throw InputError(os.str());
+  }
+  const auto format = root["format"].value<std::string>();
+  if (!format || *format != "chute-calibration")
+    throw InputError(path + ": format = \"" + format.value_or("") +
+                     "\" is not a calibration file; expected format = \"chute-calibration\"");
+  const auto version = root["format_version"].value<int64_t>();
+  if (!version) throw InputError(path + ": has no format_version");
+  if (*version > 1 || *version < 1)
+    throw InputError(out_of_range_message(path + ": format_version", std::to_string(*version),
+                                          "1 (this chute reads version 1)"));
+
+  Calibration c = paper_calibration();
+  c.source = path;
+  c.notes.clear();
+  auto table = [&](const char* name) -> const toml::table* { return root[name].as_table(); };
+
+  if (const auto* t = table("friction")) {
+    c.friction_basal = c.friction_wall = read_friction({t, path, "friction"});
+  } else {
+    c.notes.emplace_back("friction: absent; paper default mu_min 0.22, fr0 5.46, mu_sat 0.593");
+  }
+  if (const auto* t = table("friction_basal"))
+    c.friction_basal = read_friction({t, path, "friction_basal"});
+  if (const auto* t = table("friction_wall"))
+    c.friction_wall = read_friction({t, path, "friction_wall"});
+
+  if (const auto* t = table("scaling")) {
+    Table s{t, path, "scaling"};
+    c.scaling.alpha = s.number_in("alpha", -5.0, 5.0, "[-5, 5]");
+    c.scaling.a = s.number("a");
+    c.scaling.b = s.number("b");
+  } else {
+    c.notes.emplace_back("scaling: absent; paper default (alpha 0.2, a -48, b 147), reference only");
+  }
+
+  if (const auto* t = table("boundary_velocity")) {
+    Table s{t, path, "boundary_velocity"};
+    const double alpha = s.number_in("alpha", -5.0, 5.0, "[-5, 5]");
+    c.basal_velocity = {s.number_in("basal_slope", 1e-9, 1e9, "(0, 1e9]"),
+                        s.number("basal_intercept"), alpha};
+    c.wall_velocity = {s.number_in("wall_slope", 1e-9, 1e9, "(0, 1e9]"), s.number("wall_intercept"),
+                       alpha};
+  } else {
+    c.notes.emplace_back(
+        "boundary_velocity: absent; paper default V_b = V_w = V_L / H^0.2 (slope 1, intercept 0)");
+  }
+
+  if (const auto* t = table("slip")) {
+    Table s{t, path, "slip"};
+    c.slip = {s.number("slope"), s.number("intercept")};
+  }
+
+  if (const auto* t = table("wall_load")) {
+    Table s{t, path, "wall_load"};
+    const auto form = (*t)["form"].value<std::string>();
+    if (!form || *form != "hydrostatic_power")
+      throw InputError(path + ": [wall_load] form = \"" + form.value_or("") +
+                       "\" is not known; allowed: \"hydrostatic_power\"");
+    c.wall_load.phi = s.number_in("phi", 1e-6, 1.0, "(0, 1]");
+    c.wall_load.c0 = s.number_in("c0", 0.0, 1e6, "[0, 1e6]");
+    c.wall_load.c1 = s.number_in("c1", -1e6, 1e6, "[-1e6, 1e6]");
+    c.wall_load.p = s.number_in("p", -10.0, 10.0, "[-10, 10]");
+  } else {
+    c.notes.emplace_back(kHydrostaticNote);
+  }
+
+  if (const auto* t = table("rheology")) {
+    Table s{t, path, "rheology"};
+    c.rheology.mu_s = s.number_in("mu_s", 0.0, 10.0, "[0, 10]");
+    c.rheology.mu_2 = s.number_in("mu_2", c.rheology.mu_s, 10.0, "[mu_s, 10]");
+    c.rheology.i0 = s.number_in("i0", 1e-9, 1e9, "(0, 1e9]");
+    if (t->contains("shear_rate_reg"))
+      c.rheology.shear_rate_reg = s.number_in("shear_rate_reg", 1e-12, 1.0, "(0, 1]");
+  } else {
+    c.notes.emplace_back(kRheologyNote);
+  }
+  return c;
+}
+
+Calibration load_calibration(const std::string& spec) {
+  return spec == "paper" ? paper_calibration() : read_calibration(spec);
+}
+
+} // namespace chute::continuum

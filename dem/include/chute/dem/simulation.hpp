@@ -1,0 +1,108 @@
+#pragma once
+// The DEM engine of the confined chute: grains between a flat base (z = 0) and two flat side
+// walls (y = 0, W) or periodic in y, periodic in x, open at the top, gravity g(sin th, 0, -cos th).
+// Velocity Verlet with half-step velocities, spin included. The force loop is one compiled
+// variant chosen at setup for the scene's effects (friction/history, side walls).
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "chute/dem/contact/coefficients.hpp"
+#include "chute/dem/neighbour_list.hpp"
+#include "chute/dem/particles.hpp"
+#include "chute/dem/scene.hpp"
+
+namespace chute::dem {
+
+enum WallId : int { kBase = 0, kWallLow = 1, kWallHigh = 2 };
+
+/// What one force evaluation measured (only when asked: a measuring step costs more).
+struct StepTally {
+  std::array<Vec3, 3> wall_force{}; ///< force exerted BY the grains ON base, wall y=0, wall y=W
+  std::size_t pair_contacts = 0, wall_contacts = 0;
+  double max_overlap = 0;       ///< largest overlap [D], pairs and walls
+  double elastic_energy = 0;    ///< normal + tangential springs
+  double dissipated = 0;        ///< energy dissipated in this step (dashpots + slip)
+};
+
+/// One contact, for coarse-grained stresses: the force on grain i and the branch to its partner.
+struct ContactRecord {
+  std::uint32_t i = 0;
+  std::int32_t j = 0;  ///< grain index, or -1 - WallId for a wall contact
+  Vec3 xi;             ///< centre of i
+  Vec3 xj;             ///< centre of j's image, or the contact point on a wall
+  Vec3 force;          ///< force on i
+};
+
+/// Everything that determines the future of a run: saving and loading it restarts a run bit
+/// for bit (the Verlet list and its history included, so rebuild times do not move).
+struct EngineState {
+  std::uint64_t step = 0;
+  double time = 0;
+  Particles particles;
+  NeighbourList list;
+  std::array<std::vector<Vec3>, 3> wall_history;
+};
+
+class ForceLoop;
+
+class Simulation {
+public:
+  Simulation(Scene scene, DerivedContacts contacts, Particles initial);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// Advances one step. With `tally`, the forces of this step are also measured; with
+  /// `records`, every contact is listed (for stresses).
+  void step(StepTally* tally = nullptr, std::vector<ContactRecord>* records = nullptr);
+  void run(std::uint64_t steps);
+
+  double time() const noexcept { return state_.time; }
+  double dt() const noexcept { return contacts_.dt; }
+  std::uint64_t step_count() const noexcept { return state_.step; }
+  const Particles& particles() const noexcept { return state_.particles; }
+  Particles& particles_mut() noexcept { return state_.particles; }
+  const Scene& scene() const noexcept { return scene_; }
+  const DerivedContacts& contacts() const noexcept { return contacts_; }
+  const NeighbourList& neighbour_list() const noexcept { return state_.list; }
+  const std::array<std::vector<Vec3>, 3>& wall_history() const noexcept { return state_.wall_history; }
+  Vec3 gravity() const noexcept { return gravity_; }
+  Periodicity box() const noexcept { return box_; }
+  /// Name of the compiled force-loop variant (recorded in output files).
+  std::string force_loop_name() const;
+  bool rotation_enabled() const noexcept { return rotation_; }
+
+  /// Kinetic energies (translational, rotational) and gravitational potential -m g.x.
+  double kinetic_translational() const noexcept;
+  double kinetic_rotational() const noexcept;
+  double potential_gravity() const noexcept;
+  /// Mean streamwise velocity V_L = sum m v_x / sum m.
+  double mean_velocity_x() const noexcept;
+
+  EngineState save_state() const { return state_; }
+  void load_state(EngineState s);
+  /// Rebuild the list every `n` steps instead of by the skin criterion (tests); 0 = skin.
+  void set_forced_rebuild_interval(std::uint64_t n) noexcept { forced_rebuild_ = n; }
+  int threads() const noexcept { return threads_; }
+
+private:
+  void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
+  Scene scene_;
+  DerivedContacts contacts_;
+  EngineState state_;
+  Periodicity box_;
+  Vec3 gravity_;
+  std::unique_ptr<ForceLoop> loop_;
+  bool rotation_ = true;
+  std::uint64_t forced_rebuild_ = 0;
+  int threads_ = 1;
+  std::vector<std::vector<Vec3>> thread_f_, thread_t_;
+};
+
+/// Random, non-overlapping initial packing of N = 6 H L W / pi grains, reproducible from the seed.
+Particles make_initial_packing(const Scene& scene);
+
+} // namespace chute::dem

@@ -1,0 +1,165 @@
+#include "chute/dem/neighbour_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace chute::dem {
+namespace {
+
+// Cell keys pack (iz, iy, ix); iz is offset so slightly negative z (a grain pressed into the
+// base between steps) still hashes, and is unbounded upwards in practice (2^40 cells).
+constexpr std::int64_t kZOffset = 1 << 20;
+
+struct CellGrid {
+  int nx = 1, ny = 1;
+  double cx = 1, cy = 1, cz = 1;
+  bool periodic_y = false;
+  std::int64_t key(int ix, int iy, std::int64_t iz) const noexcept {
+    return ((iz + kZOffset) * ny + iy) * nx + ix;
+  }
+};
+
+bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
+  if (a.j != b.j) return a.j < b.j;
+  if (a.kx != b.kx) return a.kx < b.kx;
+  return a.ky < b.ky;
+}
+
+} // namespace
+
+bool NeighbourList::needs_rebuild(const Particles& p) const noexcept {
+  if (x_at_rebuild.size() != p.size()) return true;
+  const double lim2 = 0.25 * skin * skin;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (norm2(p.x[i] - x_at_rebuild[i]) > lim2) return true;
+  return false;
+}
+
+void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, bool keep_history) {
+  skin = skin_;
+  const std::size_t n = p.size();
+  // Wrap into the periodic box; the image counters keep unwrapped positions recoverable.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double sx = std::floor(p.x[i].x / box.length);
+    if (sx != 0.0) {
+      p.x[i].x -= sx * box.length;
+      if (p.x[i].x >= box.length) p.x[i].x -= box.length; // round-off at the seam
+      if (p.x[i].x < 0.0) p.x[i].x = 0.0;
+      p.img_x[i] += static_cast<std::int32_t>(sx);
+    }
+    if (box.periodic_y) {
+      const double sy = std::floor(p.x[i].y / box.width);
+      if (sy != 0.0) {
+        p.x[i].y -= sy * box.width;
+        if (p.x[i].y >= box.width) p.x[i].y -= box.width;
+        if (p.x[i].y < 0.0) p.x[i].y = 0.0;
+        p.img_y[i] += static_cast<std::int32_t>(sy);
+      }
+    }
+  }
+  double rmax = 0.0;
+  for (double r : p.r) rmax = std::max(rmax, r);
+  const double cell = 2.0 * rmax + skin;
+  CellGrid g;
+  g.periodic_y = box.periodic_y;
+  g.nx = std::max(1, static_cast<int>(std::floor(box.length / cell)));
+  g.cx = box.length / g.nx;
+  g.ny = std::max(1, static_cast<int>(std::floor(box.width / cell)));
+  g.cy = box.width / g.ny;
+  g.cz = cell;
+
+  auto cell_of = [&](const Vec3& x, int& ix, int& iy, std::int64_t& iz) {
+    ix = std::clamp(static_cast<int>(x.x / g.cx), 0, g.nx - 1);
+    iy = std::clamp(static_cast<int>(std::floor(x.y / g.cy)), 0, g.ny - 1);
+    iz = static_cast<std::int64_t>(std::floor(x.z / g.cz));
+    iz = std::clamp<std::int64_t>(iz, -kZOffset + 1, (std::int64_t(1) << 40));
+  };
+  keyed_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    int ix, iy;
+    std::int64_t iz;
+    cell_of(p.x[i], ix, iy, iz);
+    keyed_[i] = {g.key(ix, iy, iz), static_cast<std::uint32_t>(i)};
+  }
+  std::sort(keyed_.begin(), keyed_.end());
+  // Occupied cells: the unique keys with their ranges in keyed_.
+  std::vector<std::int64_t> cell_keys;
+  std::vector<std::uint32_t> cell_start;
+  for (std::size_t a = 0; a < n; ++a)
+    if (a == 0 || keyed_[a].first != keyed_[a - 1].first) {
+      cell_keys.push_back(keyed_[a].first);
+      cell_start.push_back(static_cast<std::uint32_t>(a));
+    }
+  cell_start.push_back(static_cast<std::uint32_t>(n));
+
+  std::vector<std::uint32_t> new_offsets(n + 1, 0);
+  std::vector<PairEntry> new_entries;
+  new_entries.reserve(entries.size() + n);
+  std::vector<PairEntry> mine;
+  for (std::size_t i = 0; i < n; ++i) {
+    mine.clear();
+    int ix, iy;
+    std::int64_t iz;
+    cell_of(p.x[i], ix, iy, iz);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy) {
+        int jy = iy + dy, sy = 0;
+        if (jy < 0 || jy >= g.ny) {
+          if (!g.periodic_y) continue;
+          sy = jy < 0 ? -1 : 1;
+          jy -= sy * g.ny;
+        }
+        for (int dx = -1; dx <= 1; ++dx) {
+          int jx = ix + dx, sx = 0;
+          if (jx < 0 || jx >= g.nx) {
+            sx = jx < 0 ? -1 : 1;
+            jx -= sx * g.nx;
+          }
+          const std::int64_t key = g.key(jx, jy, iz + dz);
+          const auto it = std::lower_bound(cell_keys.begin(), cell_keys.end(), key);
+          if (it == cell_keys.end() || *it != key) continue;
+          const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
+          for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+            const std::uint32_t j = keyed_[a].second;
+            if (j <= i) continue;
+            const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
+            const double cut = p.r[i] + p.r[j] + skin;
+            if (norm2(p.x[i] - xj) >= cut * cut) continue;
+            PairEntry e;
+            e.j = j;
+            e.sx = sx;
+            e.sy = sy;
+            e.kx = sx - p.img_x[j] + p.img_x[i];
+            e.ky = sy - p.img_y[j] + p.img_y[i];
+            mine.push_back(e);
+          }
+        }
+      }
+    std::sort(mine.begin(), mine.end(), entry_less);
+    new_offsets[i + 1] = new_offsets[i] + static_cast<std::uint32_t>(mine.size());
+    new_entries.insert(new_entries.end(), mine.begin(), mine.end());
+  }
+
+  if (keep_history) {
+    std::vector<Vec3> new_history(new_entries.size());
+    if (offsets.size() == n + 1 && history.size() == entries.size()) {
+      for (std::size_t i = 0; i < n; ++i) { // both sides sorted by (j, kx, ky): merge
+        std::uint32_t a = offsets[i], b = new_offsets[i];
+        while (a < offsets[i + 1] && b < new_offsets[i + 1]) {
+          if (entry_less(entries[a], new_entries[b])) ++a;
+          else if (entry_less(new_entries[b], entries[a])) ++b;
+          else new_history[b++] = history[a++];
+        }
+      }
+    }
+    history = std::move(new_history);
+  } else {
+    history.clear();
+  }
+  offsets = std::move(new_offsets);
+  entries = std::move(new_entries);
+  x_at_rebuild = p.x;
+  ++rebuild_count;
+}
+
+} // namespace chute::dem

@@ -1,1 +1,0 @@
-#include "chute/runfile/summary.hpp"

@@ -1,0 +1,161 @@
+#include "chute/dem/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "chute/common/error.hpp"
+#include "chute/dem/units.hpp"
+#include "force_loop.hpp"
+
+namespace chute::dem {
+
+Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
+    : scene_(std::move(scene)), contacts_(std::move(contacts)) {
+  state_.particles = std::move(initial);
+  box_ = {scene_.length, scene_.width, scene_.periodic_y};
+  // Gravity g(sin th, 0, -cos th): x down the slope, z normal to the base.
+  gravity_ = {std::sin(scene_.angle), 0.0, -std::cos(scene_.angle)};
+  loop_ = make_force_loop(scene_, contacts_);
+  rotation_ = loop_->has_torque();
+  threads_ = scene_.threads > 0 ? scene_.threads : omp_get_max_threads();
+  const std::size_t n = state_.particles.size();
+  if (loop_->has_history())
+    for (auto& h : state_.wall_history) h.assign(n, Vec3{});
+  state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history());
+  compute_forces(nullptr, nullptr);
+}
+
+Simulation::~Simulation() = default;
+
+std::string Simulation::force_loop_name() const { return loop_->name(); }
+
+void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records) {
+  thread_f_.resize(threads_ > 1 ? threads_ : 0);
+  thread_t_.resize(threads_ > 1 ? threads_ : 0);
+  for (auto& b : thread_f_) b.resize(state_.particles.size());
+  for (auto& b : thread_t_) b.resize(state_.particles.size());
+  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, threads_, thread_f_, thread_t_};
+  loop_->compute(ctx, tally, records);
+}
+
+void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
+  Particles& p = state_.particles;
+  const std::size_t n = p.size();
+  const double h = 0.5 * contacts_.dt, dt = contacts_.dt;
+  // Velocity Verlet: half kick, drift, forces at the new positions, half kick.
+  for (std::size_t i = 0; i < n; ++i) {
+    p.v[i] += (h * p.inv_m[i]) * p.f[i];
+    p.x[i] += dt * p.v[i];
+  }
+  if (rotation_)
+    for (std::size_t i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
+  if (forced || (forced_rebuild_ == 0 && state_.list.needs_rebuild(p)))
+    state_.list.rebuild(p, box_, scene_.skin, loop_->has_history());
+  compute_forces(tally, records);
+  for (std::size_t i = 0; i < n; ++i) p.v[i] += (h * p.inv_m[i]) * p.f[i];
+  if (rotation_)
+    for (std::size_t i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  ++state_.step;
+  state_.time = static_cast<double>(state_.step) * dt;
+}
+
+void Simulation::run(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) step();
+}
+
+double Simulation::kinetic_translational() const noexcept {
+  const Particles& p = state_.particles;
+  double e = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) e += 0.5 * p.m[i] * norm2(p.v[i]);
+  return e;
+}
+
+double Simulation::kinetic_rotational() const noexcept {
+  const Particles& p = state_.particles;
+  double e = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) e += 0.5 * norm2(p.w[i]) / p.inv_i[i];
+  return e;
+}
+
+double Simulation::potential_gravity() const noexcept {
+  // Unwrapped positions: the streamwise drop is real work of gravity, not undone by the seam.
+  const Particles& p = state_.particles;
+  double e = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 X{p.x[i].x + p.img_x[i] * box_.length, p.x[i].y + p.img_y[i] * box_.width, p.x[i].z};
+    e -= p.m[i] * dot(gravity_, X);
+  }
+  return e;
+}
+
+double Simulation::mean_velocity_x() const noexcept {
+  const Particles& p = state_.particles;
+  double mv = 0, m = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mv += p.m[i] * p.v[i].x;
+    m += p.m[i];
+  }
+  return m > 0 ? mv / m : 0.0;
+}
+
+void Simulation::load_state(EngineState s) {
+  if (s.particles.size() == 0) throw InputError("checkpoint holds no grains");
+  state_ = std::move(s);
+  if (loop_->has_history())
+    for (auto& h : state_.wall_history)
+      if (h.size() != state_.particles.size()) h.assign(state_.particles.size(), Vec3{});
+}
+
+Particles make_initial_packing(const Scene& s) {
+  const std::size_t n = s.grain_count();
+  // A loose lattice, every site at least `a` from its neighbours, filled layer by layer from
+  // the base; the last layer's sites are a random subset. Jitter and velocities are random.
+  const double a = 1.1;
+  const int nx = std::max(1, static_cast<int>(std::floor(s.length / a)));
+  const double ax = s.length / nx;
+  const double y0 = s.periodic_y ? 0.0 : 0.55;
+  const double span_y = s.periodic_y ? s.width : s.width - 1.1;
+  const int ny = s.periodic_y ? std::max(1, static_cast<int>(std::floor(s.width / a)))
+                              : std::max(1, static_cast<int>(std::floor(span_y / a)) + 1);
+  const double ay = s.periodic_y ? s.width / ny : (ny > 1 ? span_y / (ny - 1) : 0.0);
+  const std::size_t per_layer = static_cast<std::size_t>(nx) * ny;
+  const double az = a;
+  std::mt19937_64 rng(s.seed);
+  auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }; // portable [0,1)
+  auto normal = [&] { // Box-Muller from the portable uniform: same numbers on every platform
+    const double u1 = 1.0 - uniform(), u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+  };
+  const double jitter = 0.5 * (std::min({ax, az, s.periodic_y ? ay : a}) - 1.0) * 0.9;
+  std::vector<std::size_t> order(per_layer);
+  Particles p;
+  std::size_t placed = 0;
+  for (std::size_t layer = 0; placed < n; ++layer) {
+    for (std::size_t k = 0; k < per_layer; ++k) order[k] = k;
+    const std::size_t take = std::min(per_layer, n - placed);
+    if (take < per_layer) // partial top layer: a random subset (Fisher-Yates with our uniform)
+      for (std::size_t k = per_layer - 1; k > 0; --k)
+        std::swap(order[k], order[static_cast<std::size_t>(uniform() * (k + 1))]);
+    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(take));
+    for (std::size_t q = 0; q < take; ++q) {
+      const std::size_t site = order[q];
+      const int ix = static_cast<int>(site % nx), iy = static_cast<int>(site / nx);
+      Vec3 pos{(ix + 0.5) * ax, y0 + iy * ay + (s.periodic_y ? 0.5 * ay : 0.0),
+               0.55 + layer * az};
+      pos.x += jitter * (2 * uniform() - 1);
+      pos.y += (s.periodic_y || ny > 1 ? jitter : 0.0) * (2 * uniform() - 1);
+      pos.z += jitter * (2 * uniform() - 1);
+      const double sd = s.initial_speed / std::sqrt(3.0);
+      const Vec3 vel{sd * normal(), sd * normal(), sd * normal()};
+      p.add(static_cast<std::int64_t>(placed), pos, 0.5, 1.0, vel);
+      ++placed;
+    }
+  }
+  return p;
+}
+
+} // namespace chute::dem
