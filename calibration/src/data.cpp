@@ -16,9 +16,12 @@ namespace chute::calibration {
 
 std::string to_string(Boundary b) {
   switch (b) {
-  case Boundary::basal: return "basal";
-  case Boundary::wall: return "wall";
-  default: return "unspecified";
+  case Boundary::basal:
+    return "basal";
+  case Boundary::wall:
+    return "wall";
+  default:
+    return "unspecified";
   }
 }
 
@@ -81,19 +84,22 @@ std::size_t CsvTable::column(const std::string& c) const {
   return std::size_t(it - header.begin());
 }
 
-std::string CsvTable::where(std::size_t row) const { return path + ":" + std::to_string(lines[row]); }
+std::string CsvTable::where(std::size_t row) const {
+  return path + ":" + std::to_string(lines[row]);
+}
 
 double CsvTable::number(std::size_t row, std::size_t col) const {
   const std::string& cell = rows[row][col];
-  if (cell.empty())
-    throw InputError(where(row) + ": column '" + header[col] + "' is empty");
+  if (cell.empty()) throw InputError(where(row) + ": column '" + header[col] + "' is empty");
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(cell.c_str(), &end);
   if (end == cell.c_str() || *end != '\0')
-    throw InputError(where(row) + ": column '" + header[col] + "' = '" + cell + "' is not a number");
+    throw InputError(where(row) + ": column '" + header[col] + "' = '" + cell +
+                     "' is not a number");
   if (std::isnan(v))
-    throw InputError(where(row) + ": column '" + header[col] + "' is NaN; allowed: a finite number");
+    throw InputError(where(row) + ": column '" + header[col] +
+                     "' is NaN; allowed: a finite number");
   if (!std::isfinite(v) || errno == ERANGE)
     throw InputError(where(row) + ": column '" + header[col] + "' = '" + cell +
                      "' is not finite; allowed: a finite number");
@@ -113,9 +119,12 @@ CsvTable parse_csv(const std::string& text, const std::string& path) {
     auto cells = split(tl);
     if (t.header.empty()) {
       for (auto& c : cells) {
-        if (c.empty()) throw InputError(path + ":" + std::to_string(lineno) + ": empty column name in the header");
+        if (c.empty())
+          throw InputError(path + ":" + std::to_string(lineno) +
+                           ": empty column name in the header");
         if (std::count(t.header.begin(), t.header.end(), c))
-          throw InputError(path + ":" + std::to_string(lineno) + ": column '" + c + "' appears twice");
+          throw InputError(path + ":" + std::to_string(lineno) + ": column '" + c +
+                           "' appears twice");
         t.header.push_back(c);
       }
       continue;
@@ -167,9 +176,14 @@ std::vector<FrictionPoint> friction_points_from_table(const CsvTable& t) {
       throw InputError(t.where(r) + ": " + out_of_range_message("sigma", t.rows[r][cs], "> 0"));
     if (hb) {
       const std::string b = lower(t.rows[r][cb]);
-      if (b == "basal" || b == "b" || b == "bottom") p.boundary = Boundary::basal;
-      else if (b == "wall" || b == "w" || b == "side" || b == "sidewall") p.boundary = Boundary::wall;
-      else throw InputError(t.where(r) + ": " + out_of_range_message("boundary", "'" + t.rows[r][cb] + "'", "basal or wall"));
+      if (b == "basal" || b == "b" || b == "bottom")
+        p.boundary = Boundary::basal;
+      else if (b == "wall" || b == "w" || b == "side" || b == "sidewall")
+        p.boundary = Boundary::wall;
+      else
+        throw InputError(
+            t.where(r) + ": " +
+            out_of_range_message("boundary", "'" + t.rows[r][cb] + "'", "basal or wall"));
     }
     out.push_back(p);
   }
@@ -191,7 +205,8 @@ std::vector<ScalingPoint> scaling_points_from_table(const CsvTable& t) {
     if (!(p.holdup > 0.0))
       throw InputError(t.where(r) + ": " + out_of_range_message("H", t.rows[r][ch], "> 0"));
     if (!(th > 0.0 && th < 90.0))
-      throw InputError(t.where(r) + ": " + out_of_range_message("theta_deg", t.rows[r][ct], "(0, 90)"));
+      throw InputError(t.where(r) + ": " +
+                       out_of_range_message("theta_deg", t.rows[r][ct], "(0, 90)"));
     if (!(p.sigma > 0.0))
       throw InputError(t.where(r) + ": " + out_of_range_message("sigma", t.rows[r][cs], "> 0"));
     out.push_back(p);
@@ -223,18 +238,24 @@ std::vector<runfile::RunSummary> runs_from_table(const CsvTable& t) {
         continue;
       }
       const double v = t.number(r, c);
-      if (k == "width") s.width = v;
-      else if (k == "wall_friction") s.wall_friction = v;
-      else if (k == "grain_friction") s.grain_friction = v;
-      else if (k == "length") s.length = v;
+      if (k == "width")
+        s.width = v;
+      else if (k == "wall_friction")
+        s.wall_friction = v;
+      else if (k == "grain_friction")
+        s.grain_friction = v;
+      else if (k == "length")
+        s.length = v;
       else if (k.size() > 7 && k.compare(k.size() - 7, 7, "_stderr") == 0)
         s.scalars[k.substr(0, k.size() - 7)].stderr_ = v;
-      else s.scalars[k].value = v;
+      else
+        s.scalars[k].value = v;
     }
     if (!(s.holdup > 0.0))
       throw InputError(t.where(r) + ": " + out_of_range_message("holdup", t.rows[r][ch], "> 0"));
     if (!(s.angle_deg > 0.0 && s.angle_deg < 90.0))
-      throw InputError(t.where(r) + ": " + out_of_range_message("angle_deg", t.rows[r][ca], "(0, 90)"));
+      throw InputError(t.where(r) + ": " +
+                       out_of_range_message("angle_deg", t.rows[r][ca], "(0, 90)"));
     out.push_back(std::move(s));
   }
   return out;
@@ -313,12 +334,13 @@ std::vector<FrictionPoint> friction_points_from_runs(const std::vector<runfile::
         continue;
       }
       double fr = std::numeric_limits<double>::quiet_NaN();
-      if (s.has(side.fr)) fr = s.value(side.fr);
+      if (s.has(side.fr))
+        fr = s.value(side.fr);
       else if (s.has(side.v) && s.holdup > 0 && std::isfinite(theta))
         fr = laws::froude(s.value(side.v), s.holdup, theta); // paper, sec. 6
       if (!std::isfinite(fr)) {
-        skipped.push_back({s.path, to_string(side.b) + " friction point: no " + side.fr + " and no " +
-                                       side.v + " to compute it"});
+        skipped.push_back({s.path, to_string(side.b) + " friction point: no " + side.fr +
+                                       " and no " + side.v + " to compute it"});
         continue;
       }
       if (!(fr > 0.0)) {
@@ -359,9 +381,10 @@ double common_wall_friction(const std::vector<runfile::RunSummary>& runs) {
       value = s.wall_friction;
       first = s.path;
     } else if (std::abs(s.wall_friction - value) > 1e-12 * std::max(1.0, std::abs(value))) {
-      throw InputError("the runs have different wall_friction (" + num(value) + " in " + first +
-                       ", " + num(s.wall_friction) + " in " + s.path +
-                       "): one mu_sat cannot be fixed for all; pass --mu-sat VALUE or --mu-sat free");
+      throw InputError(
+          "the runs have different wall_friction (" + num(value) + " in " + first + ", " +
+          num(s.wall_friction) + " in " + s.path +
+          "): one mu_sat cannot be fixed for all; pass --mu-sat VALUE or --mu-sat free");
     }
   }
   return value;

@@ -23,8 +23,10 @@ std::string fmt(double v, int prec = 3) {
 }
 } // namespace
 
-FrictionResidual::FrictionResidual(std::vector<double> fr, std::vector<double> mu, double mu_sat_fixed)
-    : fr_(std::move(fr)), mu_(std::move(mu)), mu_sat_(mu_sat_fixed), free_sat_(std::isnan(mu_sat_fixed)) {}
+FrictionResidual::FrictionResidual(std::vector<double> fr, std::vector<double> mu,
+                                   double mu_sat_fixed)
+    : fr_(std::move(fr)), mu_(std::move(mu)), mu_sat_(mu_sat_fixed),
+      free_sat_(std::isnan(mu_sat_fixed)) {}
 
 std::vector<std::string> FrictionResidual::names() const {
   if (free_sat_) return {"mu_min", "fr0", "mu_sat"};
@@ -161,8 +163,7 @@ FitResult fit_friction(const std::vector<FrictionPoint>& pts, const FrictionOpti
     if (x0.size() != p)
       throw InputError("friction start: " + std::to_string(x0.size()) + " values given, " +
                        std::to_string(p) + " needed (mu_min, fr0" + (p == 3 ? ", mu_sat)" : ")"));
-    if (!(x0[1] > 0.0))
-      throw InputError(out_of_range_message("start fr0", fmt(x0[1]), "> 0"));
+    if (!(x0[1] > 0.0)) throw InputError(out_of_range_message("start fr0", fmt(x0[1]), "> 0"));
   } else {
     x0 = grid_start(pts, mu_sat_fixed);
   }
@@ -190,7 +191,7 @@ FitResult fit_friction(const std::vector<FrictionPoint>& pts, const FrictionOpti
   }
   if (std::isfinite(f0) && f0 > 0 && smax - smin < opt.min_transition_coverage) {
     r.identifiable = false;
-    std::string where = smax < 0.5 ? "all Fr << Fr0: only the onset of the law is seen"
+    std::string where = smax < 0.5   ? "all Fr << Fr0: only the onset of the law is seen"
                         : smin > 0.5 ? "all Fr >> Fr0: only the saturation is seen"
                                      : "the Fr values are too close together";
     r.problems.push_back("not identifiable: the data cover " + fmt(100 * (smax - smin), 2) +
@@ -200,8 +201,9 @@ FitResult fit_friction(const std::vector<FrictionPoint>& pts, const FrictionOpti
   }
   const double mmin = r.value("mu_min"), msat = r.value("mu_sat");
   if (mmin < 0.0) r.warnings.push_back("mu_min = " + fmt(mmin) + " < 0 (unphysical)");
-  if (mmin > msat) r.warnings.push_back("mu_min = " + fmt(mmin) + " > mu_sat = " + fmt(msat) +
-                                        ": the friction falls with Fr");
+  if (mmin > msat)
+    r.warnings.push_back("mu_min = " + fmt(mmin) + " > mu_sat = " + fmt(msat) +
+                         ": the friction falls with Fr");
   if (r.ok() && r.chi2_dof > 3.0)
     r.warnings.push_back("chi2/dof = " + fmt(r.chi2_dof) +
                          ": the scatter exceeds the standard errors; the errors are scaled up");
@@ -227,7 +229,8 @@ CollapseTest collapse_test(const FitResult& b, const FitResult& w) {
   for (std::size_t i = 0; i < k; ++i) {
     gsl_vector_set(d.get(), i, b.params[idx[i]].value - w.params[idx[i]].value);
     for (std::size_t j = 0; j < k; ++j)
-      gsl_matrix_set(c.get(), i, j, b.covariance[idx[i] * p + idx[j]] + w.covariance[idx[i] * p + idx[j]]);
+      gsl_matrix_set(c.get(), i, j,
+                     b.covariance[idx[i] * p + idx[j]] + w.covariance[idx[i] * p + idx[j]]);
   }
   if (gsl_linalg_cholesky_decomp1(c.get()) != GSL_SUCCESS ||
       gsl_linalg_cholesky_solve(c.get(), d.get(), y.get()) != GSL_SUCCESS) {
@@ -236,7 +239,8 @@ CollapseTest collapse_test(const FitResult& b, const FitResult& w) {
     t.summary = "basal vs wall: the summed covariance is not positive definite (no test)";
     return t;
   }
-  for (std::size_t i = 0; i < k; ++i) t.chi2 += gsl_vector_get(d.get(), i) * gsl_vector_get(y.get(), i);
+  for (std::size_t i = 0; i < k; ++i)
+    t.chi2 += gsl_vector_get(d.get(), i) * gsl_vector_get(y.get(), i);
   t.dof = k;
   t.p_value = gsl_cdf_chisq_Q(t.chi2, double(k));
   t.summary = "basal vs wall parameters: chi2 = " + fmt(t.chi2) + " for " + std::to_string(k) +

@@ -31,7 +31,9 @@ double Residual::identifiability_scale(std::size_t j, const double* x) const noe
   return std::abs(x[j]);
 }
 
-std::string to_string(Method m) { return m == Method::lm ? "lm" : "lm_accel"; }
+std::string to_string(Method m) {
+  return m == Method::lm ? "lm" : "lm_accel";
+}
 
 // ---------------------------------------------------------------- FitResult
 std::size_t FitResult::index(const std::string& name) const {
@@ -46,7 +48,8 @@ const Parameter& FitResult::param(const std::string& name) const {
 }
 double FitResult::cov(const std::string& a, const std::string& b) const {
   const std::size_t i = index(a), j = index(b), p = params.size();
-  if (i == p || j == p) throw std::out_of_range("fit '" + model + "' has no parameter " + a + "/" + b);
+  if (i == p || j == p)
+    throw std::out_of_range("fit '" + model + "' has no parameter " + a + "/" + b);
   return covariance[i * p + j];
 }
 
@@ -98,13 +101,20 @@ std::string fmt(double v) {
 std::string stop_reason(int status, int info, std::size_t iters, std::size_t max_iter) {
   if (status == GSL_SUCCESS) {
     switch (info) {
-    case 1: return "converged: small step (xtol)";
-    case 2: return "converged: small gradient (gtol)";
-    case 3: return "converged: small change of the cost (ftol)";
-    case GSL_ETOLF: return "converged: the cost cannot decrease further (machine precision)";
-    case GSL_ETOLX: return "converged: the step cannot shrink further (machine precision)";
-    case GSL_ETOLG: return "converged: the gradient is zero to machine precision";
-    default: return "converged";
+    case 1:
+      return "converged: small step (xtol)";
+    case 2:
+      return "converged: small gradient (gtol)";
+    case 3:
+      return "converged: small change of the cost (ftol)";
+    case GSL_ETOLF:
+      return "converged: the cost cannot decrease further (machine precision)";
+    case GSL_ETOLX:
+      return "converged: the step cannot shrink further (machine precision)";
+    case GSL_ETOLG:
+      return "converged: the gradient is zero to machine precision";
+    default:
+      return "converged";
     }
   }
   if (status == GSL_EMAXITER && info == GSL_ENOPROG)
@@ -206,9 +216,10 @@ NlinearFit::NlinearFit(const Residual& residual, std::vector<double> sigma, FitO
       throw InputError(out_of_range_message("sigma of point " + std::to_string(i + 1),
                                             fmt(sigma_[i]), "finite and > 0"));
   if (residual_.n() <= residual_.p())
-    throw InputError("a fit of " + std::to_string(residual_.p()) + " parameters needs more points "
-                     "than parameters (at least " + std::to_string(residual_.p() + 1) +
-                     "); got " + std::to_string(residual_.n()));
+    throw InputError("a fit of " + std::to_string(residual_.p()) +
+                     " parameters needs more points "
+                     "than parameters (at least " +
+                     std::to_string(residual_.p() + 1) + "); got " + std::to_string(residual_.n()));
 }
 
 FitResult NlinearFit::solve(const std::vector<double>& x0) const {
@@ -218,22 +229,26 @@ FitResult NlinearFit::solve(const std::vector<double>& x0) const {
                      std::to_string(p) + " parameters");
   for (std::size_t j = 0; j < p; ++j)
     if (!std::isfinite(x0[j]))
-      throw InputError(out_of_range_message("start value of " + residual_.names()[j],
-                                            fmt(x0[j]), "finite"));
+      throw InputError(
+          out_of_range_message("start value of " + residual_.names()[j], fmt(x0[j]), "finite"));
   std::vector<double> u0(p);
   residual_.to_internal(x0.data(), u0.data());
   for (std::size_t j = 0; j < p; ++j)
     if (!std::isfinite(u0[j]))
-      throw InputError(out_of_range_message("start value of " + residual_.names()[j],
-                                            fmt(x0[j]), "inside the parameter's domain"));
+      throw InputError(out_of_range_message("start value of " + residual_.names()[j], fmt(x0[j]),
+                                            "inside the parameter's domain"));
   FitResult r = solve_once(u0, options_.method);
-  if (!r.converged && options_.fallback) {
+  // A failed iteration (not converged, or stopped on a plateau where the Jacobian degenerates,
+  // e.g. BoxBOD from NIST start 1 with plain LM) is retried once with the other method from the
+  // same start; the second result is used only if it is usable, and says so.
+  if (!r.ok() && options_.fallback) {
     const Method other = options_.method == Method::lm ? Method::lm_accel : Method::lm;
     FitResult r2 = solve_once(u0, other);
-    if (r2.converged) {
-      r2.warnings.insert(r2.warnings.begin(), to_string(options_.method) + " did not converge (" +
-                                                  r.reason + "); " + to_string(other) +
-                                                  " from the same start did");
+    if (r2.ok()) {
+      r2.warnings.insert(r2.warnings.begin(),
+                         to_string(options_.method) + " failed (" +
+                             (r.problems.empty() ? r.reason : r.problems.front()) + "); " +
+                             to_string(other) + " from the same start succeeded");
       return r2;
     }
   }
@@ -248,7 +263,8 @@ FitResult NlinearFit::solve_once(const std::vector<double>& u0, Method method) c
   res.dof = n - p;
 
   gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
-  params.trs = method == Method::lm ? gsl_multifit_nlinear_trs_lm : gsl_multifit_nlinear_trs_lmaccel;
+  params.trs =
+      method == Method::lm ? gsl_multifit_nlinear_trs_lm : gsl_multifit_nlinear_trs_lmaccel;
   params.avmax = options_.avmax;
 
   gsl_multifit_nlinear_fdf fdf{};
@@ -288,6 +304,7 @@ FitResult NlinearFit::solve_once(const std::vector<double>& u0, Method method) c
       res.reason += "; the parameters left the finite range";
       break;
     }
+  const bool no_progress_at_start = status == GSL_EMAXITER && info == GSL_ENOPROG;
   if (!res.converged) res.problems.push_back("the fit did not converge: " + res.reason);
 
   // The weighted Jacobian at the final point, evaluated afresh (so covariance and
@@ -296,11 +313,12 @@ FitResult NlinearFit::solve_once(const std::vector<double>& u0, Method method) c
   residual_.jacobian(u.data(), jac.data());
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < p; ++j) jac[i * p + j] /= sigma_[i];
-  finish(res, u, jac.data());
+  finish(res, u, jac.data(), no_progress_at_start);
   return res;
 }
 
-void NlinearFit::finish(FitResult& res, const std::vector<double>& u, const double* wjac) const {
+void NlinearFit::finish(FitResult& res, const std::vector<double>& u, const double* wjac,
+                        bool no_progress_at_start) const {
   const std::size_t n = residual_.n(), p = residual_.p();
   const auto names = residual_.names();
   res.model = res.model.empty() ? "nonlinear" : res.model;
@@ -351,7 +369,8 @@ void NlinearFit::finish(FitResult& res, const std::vector<double>& u, const doub
   res.params.resize(p);
   res.covariance.assign(p * p, 0.0);
   for (std::size_t i = 0; i < p; ++i)
-    for (std::size_t j = 0; j < p; ++j) res.covariance[i * p + j] = d[i] * cu[i * p + j] * d[j] * scale;
+    for (std::size_t j = 0; j < p; ++j)
+      res.covariance[i * p + j] = d[i] * cu[i * p + j] * d[j] * scale;
   for (std::size_t j = 0; j < p; ++j) {
     res.params[j].name = names[j];
     res.params[j].value = x[j];
@@ -373,17 +392,26 @@ void NlinearFit::finish(FitResult& res, const std::vector<double>& u, const doub
   // A trust-region iteration can stop on a small step far from a minimum (when the region has
   // collapsed). When the Jacobian is well conditioned, a Gauss-Newton step from the final point
   // predicts the remaining decrease g^T (J^T W J)^-1 g of the cost; it must be negligible.
-  if (res.converged && well) {
+  // The same test accepts a start that is already the minimum (GSL reports "no progress" when
+  // not a single step can reduce the cost there).
+  if ((res.converged || no_progress_at_start) && well && std::isfinite(res.chi2)) {
     std::vector<double> g(p, 0.0);
     for (std::size_t j = 0; j < p; ++j)
       for (std::size_t i = 0; i < n; ++i) g[j] += wjac[i * p + j] * res.normalized_residuals[i];
     double dec = 0.0;
     for (std::size_t i = 0; i < p; ++i)
       for (std::size_t j = 0; j < p; ++j) dec += g[i] * cu[i * p + j] * g[j];
-    if (dec > 1e-6 * std::max(1.0, res.chi2)) {
+    if (!res.converged && dec <= 1e-10 * std::max(1.0, res.chi2)) {
+      res.converged = true;
+      res.reason = "converged: the start is already the minimum (no step reduced the cost)";
+      res.status = "success";
+      res.problems.erase(res.problems.begin()); // the "did not converge" entry
+    } else if (res.converged && dec > 1e-6 * std::max(1.0, res.chi2)) {
       res.converged = false;
-      res.problems.push_back("the fit stopped (" + res.reason + ") where a Gauss-Newton step "
-                             "still predicts a chi2 decrease of " + fmt(dec) + ": not a minimum");
+      res.problems.push_back("the fit stopped (" + res.reason +
+                             ") where a Gauss-Newton step "
+                             "still predicts a chi2 decrease of " +
+                             fmt(dec) + ": not a minimum");
       res.reason = "stopped away from a minimum";
     }
   }

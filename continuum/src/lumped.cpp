@@ -308,7 +308,7 @@ Prediction predict_lumped(const Calibration& calib, const Scene& scene, const Lu
     p.notes.emplace_back("arrested: tan(theta) below the friction at rest (" +
                          json_number(model.friction(0.0)) + ")");
   } else {
-    p.limiting_angle = limiting_angle(calib, scene, opt.froude_cap);
+    if (opt.find_limiting_angle) p.limiting_angle = limiting_angle(calib, scene, opt.froude_cap);
     p.lambda = model.state(0.0).lambda;
   }
   return p;

@@ -87,6 +87,7 @@ ContactCoefficients derive_one(const Scene& s, ContactType type) {
   c.m_eff = reduced_mass(type);
   c.kn = type == ContactType::GrainGrain ? s.stiffness : s.wall_stiffness.value_or(s.stiffness);
   c.mu = spec.friction;
+  c.limit_damping = s.limit_damping;
   c.e_target = spec.restitution;
   c.beta_target = spec.tangential_restitution;
   if (spec.gamma_n) {

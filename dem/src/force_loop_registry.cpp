@@ -8,7 +8,7 @@ namespace chute::dem {
 std::unique_ptr<ForceLoop> make_force_loop(const Scene& s, const DerivedContacts& c) {
   // Friction anywhere needs the history variant for both contact types: one law, one history
   // layout. A contact type with mu = 0 then simply caps its tangential force at zero.
-  const bool friction = c.grain.mu > 0.0 || c.wall.mu > 0.0;
+  const bool friction = c.grain.mu > 0.0 || c.wall.mu > 0.0 || s.force_loop == "general";
   const bool walls = s.has_side_walls();
   if (friction) {
     const ContactLaw<TangentialSpringCoulomb> pair{c.grain.normal(), c.grain.tangential()};

@@ -1,36 +1,991 @@
-// Minimal run driver (HDF5 output, checkpoints and steady state come with the production-run
-// work): runs the scene for run.duration and prints a summary.
+// The production run (`chute dem run`): schedule, output, checkpoints, steady state, progress,
+// tripwires. Layout of the run file in README ("Run file format"); the contract of the library
+// call in chute/dem/run_session.hpp.
+//
+// Scheduling is in integer steps (series every round(series_interval/dt) steps, and so on), so
+// an interrupted and resumed run takes its measurements on exactly the same steps as one that
+// never stopped; measuring a step (StepTally) changes no force, so the trajectories are equal
+// bit for bit (serial; with threads the reduction order is fixed too for a given thread count).
 #include "chute/dem/run_driver.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <toml++/toml.h>
 
 #include "chute/common/error.hpp"
-#include "chute/dem/simulation.hpp"
+#include "chute/common/provenance.hpp"
+#include "chute/common/version.hpp"
+#include "chute/dem/diagnostics/diagnostics.hpp"
+#include "chute/dem/io/checkpoint.hpp"
+#include "chute/dem/io/h5.hpp"
+#include "chute/dem/run_progress.hpp"
+#include "chute/dem/run_session.hpp"
+#include "chute/dem/run_steady.hpp"
+#include "chute/dem/run_tripwire.hpp"
+#include "chute/dem/statistics.hpp"
 #include "chute/dem/units.hpp"
+#include "chute/runfile/summary.hpp"
 
 namespace chute::dem {
+namespace {
 
-void run_command(const RunOptions& o) {
-  std::vector<std::string> sets = o.overrides;
-  if (o.threads > 0) sets.push_back("run.threads=" + std::to_string(o.threads));
-  Scene s = o.scene_path.empty() ? default_scene(sets) : load_scene_file(o.scene_path, sets);
-  DerivedContacts d = derive_contacts(s);
-  Simulation sim(s, d, make_initial_packing(s));
-  const auto steps = static_cast<std::uint64_t>(std::llround(s.duration / d.dt));
-  const auto t0 = std::chrono::steady_clock::now();
-  std::cout << "chute dem run: " << s.origin << ", N = " << sim.particles().size()
-            << ", theta = " << s.angle_deg() << " deg, dt = " << d.dt << ", " << steps
-            << " steps, force loop " << sim.force_loop_name() << "\n";
-  for (std::uint64_t k = 0; k < steps; ++k) sim.step();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::cout << std::setprecision(6) << "t = " << sim.time() << ", V_L = " << sim.mean_velocity_x()
-            << ", E_k = " << sim.kinetic_translational() << ", wall time " << wall << " s ("
-            << sim.particles().size() * steps / std::max(wall, 1e-9) << " particle-steps/s)\n";
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Steps between overlap checks outside series/sample steps (a measuring step costs more).
+constexpr std::uint64_t kOverlapCheckEvery = 64;
+/// Steps between clock reads (progress, wall-clock checkpoints).
+constexpr std::uint64_t kClockEvery = 32;
+
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int s) { g_signal = s; }
+
+// Installs SIGINT/SIGTERM handlers that only set a flag; the loop checkpoints and stops.
+class SignalGuard {
+public:
+  explicit SignalGuard(bool on) : on_(on) {
+    g_signal = 0;
+    if (!on_) return;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    if (!on_) return;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+private:
+  bool on_;
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+std::string signal_name(int s) {
+  return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : s < 0 ? "--stop-after" : "signal " + std::to_string(s);
 }
 
-void add_more_dem_commands(CLI::App&) {}
+struct SeriesRow {
+  std::uint64_t step = 0;
+  double time = 0, v_l = 0, ek_trans = 0, ek_rot = 0, elastic = 0;
+  std::int64_t pair_contacts = 0, wall_contacts = 0;
+  std::array<Vec3, 3> force{};
+  double mean_height = 0, max_overlap = 0;
+};
+
+struct Snapshot {
+  std::uint64_t step = 0;
+  double time = 0;
+  std::vector<Vec3> x, v, w;
+  std::vector<std::int32_t> image; // N x 3 (img_x, img_y, 0)
+  std::vector<std::int64_t> id;
+};
+
+/// The driver's own state, saved with each checkpoint (/checkpoint/driver).
+struct DriverState {
+  bool steady = false;
+  double steady_since = kNaN;
+  std::int64_t average_start = -1; ///< step the averaging window opened at; -1: not yet
+  std::uint64_t end_step = 0;
+  bool fallback_average = false;   ///< until_steady hit the cap without a steady state
+  std::vector<double> vl_samples;  ///< V_L at each diagnostic sample
+  double wall_seconds = 0;         ///< stepping wall time, all sessions
+  long long resumes = 0;
+  std::string first_start, first_command, first_host;
+};
+
+const char* const kObservables[] = {"V_L", "kinetic_energy_translational",
+                                    "kinetic_energy_rotational", "kinetic_energy",
+                                    "elastic_energy", "pair_contacts", "wall_contacts",
+                                    "contacts", "mean_height", "max_overlap"};
+
+double progress_interval_from(const Scene& s) {
+  try {
+    auto t = toml::parse(s.toml_text);
+    if (auto v = t.at_path("run.progress_interval").value<double>()) return *v;
+  } catch (const toml::parse_error&) {
+  }
+  return 30.0;
+}
+
+void fsync_path(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+std::uint64_t steps_of(double interval, double dt) {
+  return interval > 0 ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(interval / dt))) : 0;
+}
+
+class Driver {
+public:
+  Driver(const RunOptions& o, const RunControl& c) : opt_(o), ctl_(c) {}
+  RunOutcome run();
+
+private:
+  void setup_fresh();
+  void setup_resume();
+  void schedule();
+  SeriesRow measure(const StepTally& t) const;
+  Snapshot snapshot() const;
+  bool averaging_at(std::uint64_t k) const {
+    return ds_.average_start >= 0 && k > static_cast<std::uint64_t>(ds_.average_start) &&
+           (k - static_cast<std::uint64_t>(ds_.average_start)) % n_sample_ == 0;
+  }
+  void on_series(std::uint64_t k);
+  runfile::RunSummary make_summary(const std::string& state, bool final) const;
+  void commit(const std::string& state, bool final, const Trip* trip = nullptr);
+  void write_static(hid_t f) const;
+  void write_observables(hid_t f) const;
+  void write_particles(hid_t f, const std::vector<Snapshot>& snaps) const;
+  void write_xdmf() const;
+  void read_series(hid_t f);
+  [[noreturn]] void trip(const Trip& t);
+  double target_time() const;
+
+  RunOptions opt_;
+  RunControl ctl_;
+  std::string path_;
+  std::optional<Scene> scene_;
+  DerivedContacts contacts_;
+  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<Diagnostics> diag_;
+  DriverState ds_;
+  SteadyCriterion crit_;
+  std::vector<SeriesRow> series_;
+  std::vector<Snapshot> pending_;
+  std::vector<std::pair<std::uint64_t, double>> committed_snaps_; // step, time in the file
+  bool have_file_ = false;          // path_ holds a file this run wrote (or resumed)
+  std::uint64_t n_series_ = 1, n_snap_ = 0, n_sample_ = 1, n_ckpt_ = 0;
+  std::uint64_t cap_step_ = 0, avg_steps_ = 0;
+  std::string session_start_;
+  RunOutcome out_;
+  std::chrono::steady_clock::time_point last_commit_;
+  double output_seconds_ = 0;
+};
+
+double Driver::target_time() const {
+  if (scene_->mode == "until_steady" && ds_.average_start < 0) return scene_->max_duration;
+  return static_cast<double>(ds_.end_step) * contacts_.dt;
+}
+
+void Driver::schedule() {
+  const Scene& s = *scene_;
+  const double dt = contacts_.dt;
+  n_series_ = steps_of(s.series_interval, dt);
+  n_snap_ = steps_of(s.snapshot_interval, dt);
+  n_sample_ = steps_of(s.sample_interval, dt);
+  n_ckpt_ = steps_of(s.checkpoint_interval, dt);
+  avg_steps_ = steps_of(s.average_window, dt);
+  crit_.window = s.steady_window;
+  crit_.tolerance = s.steady_tolerance;
+  if (s.mode == "until_steady") cap_step_ = static_cast<std::uint64_t>(std::llround(s.max_duration / dt));
+}
+
+void Driver::setup_fresh() {
+  std::vector<std::string> sets = opt_.overrides;
+  if (opt_.threads > 0) sets.push_back("run.threads=" + std::to_string(opt_.threads));
+  scene_ = opt_.scene_path.empty() ? default_scene(sets) : load_scene_file(opt_.scene_path, sets);
+  path_ = opt_.output;
+  if (path_.empty()) {
+    const std::string stem = opt_.scene_path.empty() ? "chute_run" : fs::path(opt_.scene_path).stem().string();
+    path_ = stem + ".h5";
+  }
+  if (fs::exists(path_) && !ctl_.overwrite)
+    throw InputError("output file '" + path_ + "' exists; continue it with --resume " + path_ +
+                     ", or replace it with --overwrite");
+  contacts_ = derive_contacts(*scene_);
+  sim_ = std::make_unique<Simulation>(*scene_, contacts_, make_initial_packing(*scene_));
+  diag_ = std::make_unique<Diagnostics>(*scene_);
+  schedule();
+  const Scene& s = *scene_;
+  const double dt = contacts_.dt;
+  if (s.mode == "until_steady") {
+    ds_.end_step = cap_step_;
+  } else {
+    ds_.end_step = static_cast<std::uint64_t>(std::llround(s.duration / dt));
+    ds_.average_start = static_cast<std::int64_t>(ds_.end_step > avg_steps_ ? ds_.end_step - avg_steps_ : 0);
+  }
+  ds_.first_start = session_start_;
+  ds_.first_command = command_line();
+  ds_.first_host = host_name();
+}
+
+void Driver::read_series(hid_t f) {
+  series_.clear();
+  if (!h5::exists(f, "observables/V_L/value")) return;
+  auto steps = h5::read<std::uint64_t>(f, "observables/V_L/step");
+  auto col = [&](const char* name) { return h5::read<double>(f, std::string("observables/") + name + "/value"); };
+  auto icol = [&](const char* name) { return h5::read<std::int64_t>(f, std::string("observables/") + name + "/value"); };
+  const auto time = h5::read<double>(f, "observables/V_L/time");
+  const auto vl = col("V_L"), et = col("kinetic_energy_translational"), er = col("kinetic_energy_rotational");
+  const auto el = col("elastic_energy"), mh = col("mean_height"), mo = col("max_overlap");
+  const auto pc = icol("pair_contacts"), wc = icol("wall_contacts");
+  const auto fb = col("force_base");
+  std::vector<double> fl, fh;
+  if (h5::exists(f, "observables/force_wall_low/value")) {
+    fl = col("force_wall_low");
+    fh = col("force_wall_high");
+  }
+  const std::size_t n = steps.size();
+  if (time.size() != n || vl.size() != n || et.size() != n || er.size() != n || el.size() != n ||
+      mh.size() != n || mo.size() != n || pc.size() != n || wc.size() != n || fb.size() != 3 * n ||
+      (!fl.empty() && (fl.size() != 3 * n || fh.size() != 3 * n)))
+    throw InputError("'" + path_ + "': the /observables series have unequal lengths (damaged file)");
+  series_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    SeriesRow& r = series_[i];
+    r.step = steps[i], r.time = time[i], r.v_l = vl[i], r.ek_trans = et[i], r.ek_rot = er[i];
+    r.elastic = el[i], r.mean_height = mh[i], r.max_overlap = mo[i];
+    r.pair_contacts = pc[i], r.wall_contacts = wc[i];
+    r.force[0] = {fb[3 * i], fb[3 * i + 1], fb[3 * i + 2]};
+    if (!fl.empty()) {
+      r.force[1] = {fl[3 * i], fl[3 * i + 1], fl[3 * i + 2]};
+      r.force[2] = {fh[3 * i], fh[3 * i + 1], fh[3 * i + 2]};
+    }
+  }
+}
+
+void Driver::setup_resume() {
+  if (!opt_.scene_path.empty() || !opt_.overrides.empty())
+    throw InputError("--resume takes the scene from the run file; drop the scene file and --set");
+  path_ = opt_.resume;
+  if (!opt_.output.empty() && fs::path(opt_.output) != fs::path(path_))
+    throw InputError("--resume " + path_ + " continues that file; -o " + opt_.output + " must be the same or absent");
+  const runfile::RunSummary prev = runfile::read_run_summary(path_); // clear errors for foreign files
+  if (prev.state != "running")
+    throw InputError("'" + path_ + "' is " + prev.state + "; only a running (interrupted) run can be resumed");
+  std::remove((path_ + ".tmp").c_str()); // a commit killed half-way
+  h5::Quiet quiet;
+  h5::Handle f = h5::open_file(path_, false);
+  h5::Handle sg = h5::open_group(f.id(), "scene");
+  std::string origin = "<run file>";
+  h5::read_attr(sg.id(), "origin", origin);
+  scene_ = parse_scene(h5::read_text(sg.id(), "toml"), origin);
+  if (opt_.threads > 0) scene_->threads = opt_.threads;
+  contacts_ = derive_contacts(*scene_);
+  {
+    h5::Handle pg = h5::open_group(f.id(), "parameters");
+    double dt = 0;
+    if (!h5::read_attr(pg.id(), "dt", dt) || dt != contacts_.dt)
+      throw InputError("'" + path_ + "': the time step derived now (" + std::to_string(contacts_.dt) +
+                       ") differs from the file's; it was written by another chute version");
+  }
+  h5::Handle cg = h5::open_group(f.id(), "checkpoint");
+  EngineState st = io::load_engine_state(cg.id());
+  Particles initial = st.particles;
+  sim_ = std::make_unique<Simulation>(*scene_, contacts_, std::move(initial));
+  sim_->load_state(std::move(st));
+  diag_ = std::make_unique<Diagnostics>(*scene_);
+  h5::Handle dg = h5::open_group(cg.id(), "driver");
+  long long v = 0;
+  h5::read_attr(dg.id(), "steady", v);
+  ds_.steady = v != 0;
+  h5::read_attr(dg.id(), "steady_since", ds_.steady_since);
+  if (!h5::read_attr(dg.id(), "average_start", v)) throw InputError("'" + path_ + "': damaged checkpoint (no average_start)");
+  ds_.average_start = v;
+  if (!h5::read_attr(dg.id(), "end_step", v)) throw InputError("'" + path_ + "': damaged checkpoint (no end_step)");
+  ds_.end_step = static_cast<std::uint64_t>(v);
+  h5::read_attr(dg.id(), "fallback_average", v);
+  ds_.fallback_average = v != 0;
+  h5::read_attr(dg.id(), "wall_seconds", ds_.wall_seconds);
+  h5::read_attr(dg.id(), "resumes", ds_.resumes);
+  ++ds_.resumes;
+  ds_.vl_samples = h5::read<double>(dg.id(), "vl_samples");
+  if (h5::exists(cg.id(), "diagnostics")) {
+    h5::Handle dd = h5::open_group(cg.id(), "diagnostics");
+    diag_->load(dd.id());
+  }
+  h5::Handle pv = h5::open_group(f.id(), "provenance");
+  h5::read_attr(pv.id(), "start_time", ds_.first_start);
+  h5::read_attr(pv.id(), "command_line", ds_.first_command);
+  h5::read_attr(pv.id(), "host", ds_.first_host);
+  read_series(f.id());
+  if (h5::exists(f.id(), "particles/all/position/step")) {
+    auto st2 = h5::read<std::uint64_t>(f.id(), "particles/all/position/step");
+    auto tt = h5::read<double>(f.id(), "particles/all/position/time");
+    for (std::size_t i = 0; i < st2.size() && i < tt.size(); ++i) committed_snaps_.push_back({st2[i], tt[i]});
+  }
+  schedule();
+  have_file_ = true;
+}
+
+SeriesRow Driver::measure(const StepTally& t) const {
+  SeriesRow r;
+  r.step = sim_->step_count();
+  r.time = sim_->time();
+  r.v_l = sim_->mean_velocity_x();
+  r.ek_trans = sim_->kinetic_translational();
+  r.ek_rot = sim_->kinetic_rotational();
+  r.elastic = t.elastic_energy;
+  r.pair_contacts = static_cast<std::int64_t>(t.pair_contacts);
+  r.wall_contacts = static_cast<std::int64_t>(t.wall_contacts);
+  r.force = t.wall_force;
+  r.max_overlap = t.max_overlap;
+  const Particles& p = sim_->particles();
+  double z = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) z += p.x[i].z;
+  r.mean_height = p.size() ? z / static_cast<double>(p.size()) : 0.0;
+  return r;
+}
+
+Snapshot Driver::snapshot() const {
+  const Particles& p = sim_->particles();
+  Snapshot s;
+  s.step = sim_->step_count();
+  s.time = sim_->time();
+  s.x = p.x, s.v = p.v, s.w = p.w, s.id = p.id;
+  s.image.resize(3 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) s.image[3 * i] = p.img_x[i], s.image[3 * i + 1] = p.img_y[i];
+  return s;
+}
+
+void Driver::on_series(std::uint64_t k) {
+  if (ds_.steady) return;
+  const std::size_t n = series_.size();
+  std::vector<double> t(n), v(n), e(n);
+  const double N = static_cast<double>(sim_->particles().size());
+  for (std::size_t i = 0; i < n; ++i) {
+    t[i] = series_[i].time;
+    v[i] = series_[i].v_l;
+    e[i] = (series_[i].ek_trans + series_[i].ek_rot) / N;
+  }
+  // Only the last window matters: trim the copy for long runs.
+  if (!steady_test(t, v, e, crit_).steady) return;
+  ds_.steady = true;
+  ds_.steady_since = series_.back().time;
+  if (scene_->mode == "until_steady" && ds_.average_start < 0) {
+    ds_.average_start = static_cast<std::int64_t>(k);
+    ds_.end_step = k + avg_steps_;
+  }
+}
+
+runfile::RunSummary Driver::make_summary(const std::string& state, bool final) const {
+  const Scene& s = *scene_;
+  runfile::RunSummary r;
+  r.state = state;
+  r.steady = ds_.steady;
+  r.steady_since = ds_.steady ? ds_.steady_since : kNaN;
+  r.regime = "not steady";
+  r.duration = sim_->time();
+  r.holdup = s.holdup;
+  r.angle_deg = s.angle_deg();
+  r.length = s.length;
+  r.width = s.periodic_y ? kNaN : s.width;
+  r.grain_friction = s.grain.friction;
+  r.wall_friction = s.wall.friction;
+  r.stiffness = s.stiffness;
+  if (!ds_.vl_samples.empty()) {
+    const MeanError m = block_average(ds_.vl_samples);
+    r.scalars["V_L"] = {m.mean, m.stderr_};
+  } else {
+    r.scalars["V_L"] = {sim_->mean_velocity_x(), kNaN};
+  }
+  if (final) diag_->finalize(*sim_, r);
+  if (!ds_.steady) r.regime = "not steady"; // the mark every downstream reader sees
+  return r;
+}
+
+void Driver::write_static(hid_t f) const {
+  const Scene& s = *scene_;
+  h5::attr(f, "chute_format", runfile::kFormatName);
+  h5::attr(f, "chute_format_version", runfile::kFormatVersion);
+  {
+    h5::Handle g = h5::create_group(f, "h5md");
+    h5::attr(g.id(), "version", std::vector<double>{1, 1});
+    h5::Handle a = h5::create_group(g.id(), "author");
+    h5::attr(a.id(), "name", host_name());
+    h5::Handle c = h5::create_group(g.id(), "creator");
+    h5::attr(c.id(), "name", "chute");
+    h5::attr(c.id(), "version", std::string(kVersion) + " (" + kGitVersion + ")");
+  }
+  {
+    h5::Handle g = h5::create_group(f, "scene");
+    h5::write_text(g.id(), "toml", s.toml_text);
+    h5::attr(g.id(), "origin", s.origin);
+    h5::attr(g.id(), "grains", static_cast<long long>(sim_->particles().size()));
+    h5::attr(g.id(), "length", s.length);
+    h5::attr(g.id(), "width", s.width);
+    h5::attr(g.id(), "periodic_y", s.periodic_y);
+    h5::attr(g.id(), "holdup", s.holdup);
+    h5::attr(g.id(), "angle_deg", s.angle_deg());
+    h5::attr(g.id(), "grain_restitution", s.grain.restitution);
+    h5::attr(g.id(), "grain_tangential_restitution", s.grain.tangential_restitution);
+    h5::attr(g.id(), "grain_friction", s.grain.friction);
+    h5::attr(g.id(), "wall_restitution", s.wall.restitution);
+    h5::attr(g.id(), "wall_tangential_restitution", s.wall.tangential_restitution);
+    h5::attr(g.id(), "wall_friction", s.wall.friction);
+    h5::attr(g.id(), "stiffness", s.stiffness);
+    h5::attr(g.id(), "wall_stiffness", s.wall_stiffness.value_or(s.stiffness));
+    h5::attr(g.id(), "steps_per_collision", s.steps_per_collision);
+    h5::attr(g.id(), "skin", s.skin);
+    h5::attr(g.id(), "mode", s.mode);
+    h5::attr(g.id(), "duration", s.duration);
+    h5::attr(g.id(), "max_duration", s.max_duration);
+    h5::attr(g.id(), "average_window", s.average_window);
+    h5::attr(g.id(), "steady_window", s.steady_window);
+    h5::attr(g.id(), "steady_tolerance", s.steady_tolerance);
+    h5::attr(g.id(), "seed", static_cast<long long>(s.seed));
+    h5::attr(g.id(), "series_interval", s.series_interval);
+    h5::attr(g.id(), "snapshot_interval", s.snapshot_interval);
+    h5::attr(g.id(), "sample_interval", s.sample_interval);
+    h5::attr(g.id(), "diagnostics", s.diagnostics);
+    h5::attr(g.id(), "max_overlap", s.max_overlap);
+    h5::attr(g.id(), "max_speed", s.max_speed);
+  }
+  {
+    h5::Handle g = h5::create_group(f, "parameters");
+    h5::attr(g.id(), "dt", contacts_.dt);
+    h5::attr(g.id(), "dt_source", contacts_.dt_source);
+    h5::attr(g.id(), "force_loop", sim_->force_loop_name());
+    h5::attr(g.id(), "rotation", sim_->rotation_enabled());
+    h5::attr(g.id(), "threads", sim_->threads());
+    const std::pair<const char*, const ContactCoefficients*> types[] = {{"grain_grain", &contacts_.grain},
+                                                                        {"grain_wall", &contacts_.wall}};
+    for (const auto& [name, c] : types) {
+      h5::Handle t = h5::create_group(g.id(), name);
+      h5::attr(t.id(), "kn", c->kn);
+      h5::attr(t.id(), "gamma_n", c->gamma_n);
+      h5::attr(t.id(), "kt", c->kt);
+      h5::attr(t.id(), "gamma_t", c->gamma_t);
+      h5::attr(t.id(), "mu", c->mu);
+      h5::attr(t.id(), "m_eff", c->m_eff);
+      h5::attr(t.id(), "t_c", c->t_c);
+      h5::attr(t.id(), "e_target", c->e_target);
+      h5::attr(t.id(), "beta_target", c->beta_target);
+      h5::attr(t.id(), "e_measured", c->e_measured);
+      h5::attr(t.id(), "beta_measured", c->beta_measured);
+      h5::attr(t.id(), "normal_source", c->normal_source);
+      h5::attr(t.id(), "tangential_source", c->tangential_source);
+    }
+  }
+  {
+    h5::Handle g = h5::create_group(f, "provenance");
+    h5::attr(g.id(), "seed", static_cast<long long>(s.seed));
+    h5::attr(g.id(), "code_version", kGitVersion);
+    h5::attr(g.id(), "version", kVersion);
+    h5::attr(g.id(), "command_line", ds_.first_command);
+    h5::attr(g.id(), "host", ds_.first_host);
+    h5::attr(g.id(), "start_time", ds_.first_start);
+    h5::attr(g.id(), "end_time", utc_now_iso()); // time of this write (final: end of the run)
+    h5::attr(g.id(), "last_command_line", command_line());
+    h5::attr(g.id(), "last_host", host_name());
+    h5::attr(g.id(), "last_start_time", session_start_);
+    h5::attr(g.id(), "resumes", ds_.resumes);
+    h5::attr(g.id(), "wall_seconds", ds_.wall_seconds);
+  }
+}
+
+void Driver::write_observables(hid_t f) const {
+  const std::size_t n = series_.size();
+  std::vector<std::uint64_t> step(n);
+  std::vector<double> time(n);
+  for (std::size_t i = 0; i < n; ++i) step[i] = series_[i].step, time[i] = series_[i].time;
+  h5::Handle obs = h5::create_group(f, "observables");
+  auto group = [&](const std::string& name) {
+    h5::Handle g = h5::create_group(obs.id(), name);
+    h5::write(g.id(), "step", step);
+    h5::write(g.id(), "time", time);
+    return g;
+  };
+  auto scalar = [&](const std::string& name, auto get) {
+    h5::Handle g = group(name);
+    std::vector<decltype(get(series_[0]))> v;
+    v.reserve(n);
+    for (const auto& r : series_) v.push_back(get(r));
+    h5::write(g.id(), "value", v);
+  };
+  scalar("V_L", [](const SeriesRow& r) { return r.v_l; });
+  scalar("kinetic_energy_translational", [](const SeriesRow& r) { return r.ek_trans; });
+  scalar("kinetic_energy_rotational", [](const SeriesRow& r) { return r.ek_rot; });
+  scalar("kinetic_energy", [](const SeriesRow& r) { return r.ek_trans + r.ek_rot; });
+  scalar("elastic_energy", [](const SeriesRow& r) { return r.elastic; });
+  scalar("pair_contacts", [](const SeriesRow& r) { return r.pair_contacts; });
+  scalar("wall_contacts", [](const SeriesRow& r) { return r.wall_contacts; });
+  scalar("contacts", [](const SeriesRow& r) { return r.pair_contacts + r.wall_contacts; });
+  scalar("mean_height", [](const SeriesRow& r) { return r.mean_height; });
+  scalar("max_overlap", [](const SeriesRow& r) { return r.max_overlap; });
+  const char* walls[] = {"force_base", "force_wall_low", "force_wall_high"};
+  for (int w = 0; w < (scene_->has_side_walls() ? 3 : 1); ++w) {
+    h5::Handle g = group(walls[w]);
+    std::vector<double> v(3 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      v[3 * i] = series_[i].force[w].x, v[3 * i + 1] = series_[i].force[w].y, v[3 * i + 2] = series_[i].force[w].z;
+    h5::write(g.id(), "value", v.data(), {hsize_t(n), 3});
+    h5::attr(g.id(), "doc", "force exerted by the grains on the wall (x, y, z)");
+  }
+}
+
+void Driver::write_particles(hid_t f, const std::vector<Snapshot>& snaps) const {
+  if (!h5::exists(f, "particles/all")) {
+    h5::Handle all = h5::create_group(f, "particles/all");
+    h5::Handle box = h5::create_group(all.id(), "box");
+    h5::attr(box.id(), "dimension", 3);
+    h5::attr(box.id(), "boundary", std::vector<std::string>{"periodic", scene_->periodic_y ? "periodic" : "none", "none"});
+    // H5MD edges; z is open (0 = unbounded).
+    const std::vector<double> edges{scene_->length, scene_->width, 0.0};
+    h5::write(box.id(), "edges", edges);
+  }
+  h5::Handle all = h5::open_group(f, "particles/all");
+  const hsize_t N = sim_->particles().size();
+  for (const auto& s : snaps) {
+    const std::pair<const char*, const std::vector<Vec3>*> vecs[] = {{"position", &s.x}, {"velocity", &s.v}, {"omega", &s.w}};
+    for (const auto& [name, v] : vecs) {
+      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name) : h5::create_group(all.id(), name);
+      h5::append(g.id(), "value", reinterpret_cast<const double*>(v->data()), 1, {N, 3});
+      h5::append(g.id(), "step", &s.step, 1, {});
+      h5::append(g.id(), "time", &s.time, 1, {});
+    }
+    for (const char* name : {"image", "id"}) {
+      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name) : h5::create_group(all.id(), name);
+      if (std::string(name) == "image") h5::append(g.id(), "value", s.image.data(), 1, {N, 3});
+      else h5::append(g.id(), "value", s.id.data(), 1, {N});
+      h5::append(g.id(), "step", &s.step, 1, {});
+      h5::append(g.id(), "time", &s.time, 1, {});
+    }
+  }
+}
+
+void Driver::write_xdmf() const {
+  const fs::path h5 = fs::path(path_);
+  const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
+  const std::string file = h5.filename().string();
+  const std::size_t S = committed_snaps_.size(), N = sim_->particles().size();
+  std::ostringstream x;
+  x << std::setprecision(17);
+  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n"
+    << " <Domain>\n  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  auto slab = [&](std::size_t k, const char* path, int comps, const char* type, int prec) {
+    std::ostringstream d;
+    const std::string dims = comps > 1 ? std::to_string(N) + " " + std::to_string(comps) : std::to_string(N);
+    const std::string full = std::to_string(S) + " " + dims;
+    const int rank = comps > 1 ? 3 : 2;
+    d << "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << dims << "\" Type=\"HyperSlab\">\n"
+      << "      <DataItem Dimensions=\"3 " << rank << "\" Format=\"XML\">" << k << (rank == 3 ? " 0 0" : " 0")
+      << (rank == 3 ? " 1 1 1 1 " : " 1 1 1 ") << dims << "</DataItem>\n"
+      << "      <DataItem Dimensions=\"" << full << "\" NumberType=\"" << type << "\" Precision=\"" << prec
+      << "\" Format=\"HDF\">" << file << ":" << path << "</DataItem>\n     </DataItem>\n";
+    return d.str();
+  };
+  for (std::size_t k = 0; k < S; ++k) {
+    x << "   <Grid Name=\"step_" << committed_snaps_[k].first << "\" GridType=\"Uniform\">\n"
+      << "    <Time Value=\"" << committed_snaps_[k].second << "\"/>\n"
+      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
+      << "    <Geometry GeometryType=\"XYZ\">\n" << slab(k, "/particles/all/position/value", 3, "Float", 8)
+      << "    </Geometry>\n";
+    const char* attrs[][2] = {{"velocity", "/particles/all/velocity/value"}, {"omega", "/particles/all/omega/value"}};
+    for (const auto& a : attrs)
+      x << "    <Attribute Name=\"" << a[0] << "\" AttributeType=\"Vector\" Center=\"Node\">\n"
+        << slab(k, a[1], 3, "Float", 8) << "    </Attribute>\n";
+    x << "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+      << slab(k, "/particles/all/id/value", 1, "Int", 8) << "    </Attribute>\n   </Grid>\n";
+  }
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  const std::string tmp = xmf + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    o << x.str();
+    if (!o) throw RunError("cannot write '" + tmp + "'");
+  }
+  fs::rename(tmp, xmf);
+}
+
+void Driver::commit(const std::string& state, bool final, const Trip* trip) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string tmp = path_ + ".tmp";
+  {
+    h5::Quiet quiet;
+    h5::Handle f = h5::create_file(tmp);
+    write_static(f.id());
+    write_observables(f.id());
+    if (have_file_) { // the snapshots already on disk, then the new ones
+      h5::Handle old = h5::open_file(path_, false);
+      if (h5::exists(old.id(), "particles") &&
+          H5Ocopy(old.id(), "particles", f.id(), "particles", H5P_DEFAULT, H5P_DEFAULT) < 0)
+        throw RunError("cannot copy the snapshots of '" + path_ + "' into '" + tmp + "'");
+    }
+    write_particles(f.id(), pending_);
+    {
+      h5::Handle cg = h5::create_group(f.id(), "checkpoint");
+      io::save_engine_state(cg.id(), sim_->save_state());
+      h5::Handle dg = h5::create_group(cg.id(), "driver");
+      h5::attr(dg.id(), "steady", ds_.steady);
+      h5::attr(dg.id(), "steady_since", ds_.steady_since);
+      h5::attr(dg.id(), "average_start", static_cast<long long>(ds_.average_start));
+      h5::attr(dg.id(), "end_step", static_cast<long long>(ds_.end_step));
+      h5::attr(dg.id(), "fallback_average", ds_.fallback_average);
+      h5::attr(dg.id(), "wall_seconds", ds_.wall_seconds);
+      h5::attr(dg.id(), "resumes", ds_.resumes);
+      h5::attr(dg.id(), "interrupted_by", out_.interrupted_by ? signal_name(out_.interrupted_by) : std::string());
+      h5::write(dg.id(), "vl_samples", ds_.vl_samples);
+      h5::Handle dd = h5::create_group(cg.id(), "diagnostics");
+      diag_->save(dd.id());
+    }
+    if (trip) {
+      h5::Handle tg = h5::create_group(f.id(), "tripwire");
+      h5::attr(tg.id(), "reason", trip->reason);
+      h5::attr(tg.id(), "message", trip->message);
+      h5::attr(tg.id(), "step", static_cast<long long>(sim_->step_count()));
+      h5::attr(tg.id(), "time", sim_->time());
+      h5::attr(tg.id(), "count", static_cast<long long>(trip->count));
+      const Particles& p = sim_->particles();
+      std::vector<std::int64_t> ids, idx;
+      std::vector<Vec3> xs, vs;
+      for (std::size_t i : trip->grains) {
+        idx.push_back(static_cast<std::int64_t>(i));
+        ids.push_back(p.id[i]);
+        xs.push_back(p.x[i]);
+        vs.push_back(p.v[i]);
+      }
+      h5::write(tg.id(), "id", ids);
+      h5::write(tg.id(), "index", idx);
+      h5::write(tg.id(), "position", reinterpret_cast<const double*>(xs.data()), {hsize_t(xs.size()), 3});
+      h5::write(tg.id(), "velocity", reinterpret_cast<const double*>(vs.data()), {hsize_t(vs.size()), 3});
+    }
+    const runfile::RunSummary sum = make_summary(state, final);
+    runfile::write_run_summary(f.id(), sum);
+    {
+      // Not in /summary: every attribute there is read back as a named scalar.
+      h5::Handle sg = h5::create_group(f.id(), "run");
+      const double dt = contacts_.dt;
+      h5::attr(sg.id(), "average_start", ds_.average_start >= 0 ? double(ds_.average_start) * dt : kNaN);
+      h5::attr(sg.id(), "average_end", ds_.average_start >= 0 ? double(ds_.end_step) * dt : kNaN);
+      h5::attr(sg.id(), "average_samples", static_cast<long long>(ds_.vl_samples.size()));
+      h5::attr(sg.id(), "fallback_average", ds_.fallback_average);
+      h5::attr(sg.id(), "mode", scene_->mode);
+      h5::attr(sg.id(), "grains", static_cast<long long>(sim_->particles().size()));
+    }
+    if (final) diag_->write_hdf5(f.id());
+    out_.v_l = sum.scalars.at("V_L").value;
+    out_.v_l_stderr = sum.scalars.at("V_L").stderr_;
+    if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw RunError("cannot flush '" + tmp + "' (disk full?)");
+  }
+  fsync_path(tmp, false);
+  std::error_code ec;
+  fs::rename(tmp, path_, ec);
+  if (ec) throw RunError("cannot rename '" + tmp + "' to '" + path_ + "': " + ec.message());
+  const fs::path dir = fs::absolute(fs::path(path_)).parent_path();
+  fsync_path(dir.string(), true);
+  have_file_ = true;
+  for (const auto& s : pending_) committed_snaps_.push_back({s.step, s.time});
+  pending_.clear();
+  write_xdmf();
+  const auto t1 = std::chrono::steady_clock::now();
+  last_commit_ = t1;
+  ++out_.checkpoints;
+  out_.checkpoint_seconds += std::chrono::duration<double>(t1 - t0).count();
+  out_.last_file_bytes = static_cast<double>(fs::file_size(path_));
+}
+
+void Driver::trip(const Trip& t) {
+  pending_.push_back(snapshot());
+  out_.state = "tripped";
+  commit("tripped", false, &t);
+  std::ostringstream os;
+  os << "tripwire (" << t.reason << ") at t = " << sim_->time() << ", step " << sim_->step_count()
+     << ": " << t.message << ". The state at the trip is checkpointed in " << path_
+     << " (state \"tripped\"; /tripwire lists the grains)";
+  throw RunError(os.str());
+}
+
+RunOutcome Driver::run() {
+  session_start_ = utc_now_iso();
+  if (opt_.resume.empty()) setup_fresh();
+  else setup_resume();
+  const Scene& s = *scene_;
+  const double dt = contacts_.dt;
+  const std::size_t N = sim_->particles().size();
+  Progress progress(opt_.quiet, ctl_.progress_interval_s >= 0 ? ctl_.progress_interval_s : progress_interval_from(s));
+  if (!opt_.quiet)
+    std::cerr << "chute dem run: " << (opt_.resume.empty() ? s.origin : "resuming " + path_ + " at t = " + std::to_string(sim_->time()))
+              << ", N = " << N << ", theta = " << s.angle_deg() << " deg, dt = " << dt << ", mode "
+              << s.mode << ", force loop " << sim_->force_loop_name() << " -> " << path_ << "\n";
+  SignalGuard signals(ctl_.handle_signals);
+  out_.path = path_;
+  const std::uint64_t start_step = sim_->step_count();
+  if (opt_.resume.empty()) commit("running", false); // the file exists from the start
+  {
+    const Trip t0 = check_grains(*sim_);
+    if (t0.tripped) trip(t0);
+  }
+  last_commit_ = std::chrono::steady_clock::now();
+  const auto loop_start = std::chrono::steady_clock::now();
+  auto wall_now = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count(); };
+  StepTally tally;
+  std::vector<ContactRecord> records;
+  const bool want_records = diag_->needs_records();
+  const double wall_before = ds_.wall_seconds;
+  ProgressState ps;
+  while (sim_->step_count() < ds_.end_step) {
+    const std::uint64_t k = sim_->step_count() + 1;
+    // until_steady without a steady state: average the last window before the cap anyway.
+    if (s.mode == "until_steady" && ds_.average_start < 0 && k + avg_steps_ >= cap_step_ + 1) {
+      ds_.average_start = static_cast<std::int64_t>(k - 1);
+      ds_.end_step = cap_step_;
+      ds_.fallback_average = true;
+    }
+    const bool series = k % n_series_ == 0;
+    const bool sample = averaging_at(k);
+    const bool measure_step = series || sample || k % kOverlapCheckEvery == 0;
+    if (measure_step) tally = StepTally{};
+    records.clear();
+    sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr);
+    if (ctl_.after_step) ctl_.after_step(*sim_, k);
+    {
+      const Trip t = check_grains(*sim_);
+      if (t.tripped) trip(t);
+    }
+    if (measure_step) {
+      const Trip t = check_overlap(*sim_, tally);
+      if (t.tripped) trip(t);
+    }
+    if (series || sample || (n_snap_ && k % n_snap_ == 0)) {
+      const auto o0 = std::chrono::steady_clock::now();
+      if (series) {
+        series_.push_back(measure(tally));
+        on_series(k);
+      }
+      if (sample) {
+        diag_->sample(*sim_, tally, want_records ? &records : nullptr);
+        ds_.vl_samples.push_back(sim_->mean_velocity_x());
+      }
+      if (n_snap_ && k % n_snap_ == 0) pending_.push_back(snapshot());
+      output_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
+    }
+    const bool stop_now = g_signal != 0 || (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
+    bool checkpoint = n_ckpt_ && k % n_ckpt_ == 0 && k < ds_.end_step;
+    if (k % kClockEvery == 0 || stop_now) {
+      const auto now = std::chrono::steady_clock::now();
+      if (s.checkpoint_wall_seconds > 0 &&
+          std::chrono::duration<double>(now - last_commit_).count() >= s.checkpoint_wall_seconds)
+        checkpoint = true;
+      ps.time = sim_->time();
+      ps.target = target_time();
+      ps.particle_steps = (k - start_step) * N;
+      ps.v_l = series_.empty() ? sim_->mean_velocity_x() : series_.back().v_l;
+      ps.steady = ds_.steady;
+      ps.averaging = ds_.average_start >= 0 && k > static_cast<std::uint64_t>(ds_.average_start);
+      progress.update(ps);
+    }
+    if (stop_now) {
+      out_.interrupted_by = g_signal != 0 ? int(g_signal) : -1;
+      ds_.wall_seconds = wall_before + wall_now();
+      commit("running", false);
+      progress.finish();
+      out_.state = "running";
+      break;
+    }
+    if (checkpoint && k < ds_.end_step) {
+      ds_.wall_seconds = wall_before + wall_now();
+      commit("running", false);
+    }
+  }
+  out_.wall_seconds = wall_now();
+  if (!out_.interrupted_by) {
+    if (committed_snaps_.empty() || committed_snaps_.back().first != sim_->step_count())
+      if (pending_.empty() || pending_.back().step != sim_->step_count()) pending_.push_back(snapshot());
+    ds_.wall_seconds = wall_before + out_.wall_seconds;
+    out_.state = ds_.steady ? "steady" : "finished";
+    commit(out_.state, true);
+    ps.time = sim_->time();
+    ps.target = target_time();
+    ps.particle_steps = (sim_->step_count() - start_step) * N;
+    progress.update(ps, true);
+    progress.finish();
+  }
+  out_.steady = ds_.steady;
+  out_.steady_since = ds_.steady_since;
+  out_.time = sim_->time();
+  out_.step = sim_->step_count();
+  out_.output_seconds = output_seconds_;
+  return out_;
+}
+
+std::string json_string(const std::string& s) {
+  std::ostringstream os;
+  os << '"';
+  for (unsigned char c : s) {
+    switch (c) {
+    case '"': os << "\\\""; break;
+    case '\\': os << "\\\\"; break;
+    case '\n': os << "\\n"; break;
+    case '\t': os << "\\t"; break;
+    case '\r': os << "\\r"; break;
+    default:
+      if (c < 0x20) os << "\\u" << std::hex << std::setw(4) << std::setfill('0') << int(c) << std::dec;
+      else os << c;
+    }
+  }
+  os << '"';
+  return os.str();
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os << std::setprecision(12) << v;
+  return os.str();
+}
+
+} // namespace
+
+RunOutcome run_scene(const RunOptions& options, const RunControl& control) {
+  Driver d(options, control);
+  return d.run();
+}
+
+RunControl& cli_run_control() {
+  static RunControl c;
+  return c;
+}
+
+void run_command(const RunOptions& o) {
+  const RunOutcome r = run_scene(o, cli_run_control());
+  std::ostringstream os;
+  os << std::setprecision(6);
+  if (r.interrupted_by) {
+    os << "chute dem run: interrupted by " << signal_name(r.interrupted_by) << " at t = " << r.time
+       << "; checkpoint written to " << r.path << " (continue with: chute dem run --resume " << r.path << ")\n";
+    std::cout << os.str() << std::flush;
+    if (r.interrupted_by > 0) std::exit(128 + r.interrupted_by);
+    return;
+  }
+  os << "chute dem run: " << r.state << " at t = " << r.time << " (" << r.step << " steps)\n"
+     << "  V_L = " << r.v_l;
+  if (std::isfinite(r.v_l_stderr)) os << " +- " << r.v_l_stderr;
+  os << "\n  steady: " << (r.steady ? "yes, since t = " + std::to_string(r.steady_since) : std::string("no (marked \"not steady\")"))
+     << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints << " writes, "
+     << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
+  std::cout << os.str();
+}
+
+std::string run_info(const std::string& path, bool json) {
+  const runfile::RunSummary s = runfile::read_run_summary(path); // clear errors, never a crash
+  h5::Quiet quiet;
+  h5::Handle f = h5::open_file(path, false);
+  std::string scene_text, origin, code_version, start, end, trip_msg, interrupted;
+  double t_ckpt = kNaN, dt = kNaN;
+  long long grains = -1, snaps = 0, series = 0;
+  if (h5::exists(f.id(), "scene")) {
+    h5::Handle g = h5::open_group(f.id(), "scene");
+    if (h5::exists(g.id(), "toml")) scene_text = h5::read_text(g.id(), "toml");
+    h5::read_attr(g.id(), "origin", origin);
+    h5::read_attr(g.id(), "grains", grains);
+  }
+  if (h5::exists(f.id(), "provenance")) {
+    h5::Handle g = h5::open_group(f.id(), "provenance");
+    h5::read_attr(g.id(), "code_version", code_version);
+    h5::read_attr(g.id(), "start_time", start);
+    h5::read_attr(g.id(), "end_time", end);
+  }
+  if (h5::exists(f.id(), "parameters")) {
+    h5::Handle g = h5::open_group(f.id(), "parameters");
+    h5::read_attr(g.id(), "dt", dt);
+  }
+  if (h5::exists(f.id(), "checkpoint")) {
+    h5::Handle g = h5::open_group(f.id(), "checkpoint");
+    h5::read_attr(g.id(), "time", t_ckpt);
+    if (h5::exists(g.id(), "driver")) {
+      h5::Handle d = h5::open_group(g.id(), "driver");
+      h5::read_attr(d.id(), "interrupted_by", interrupted);
+    }
+  }
+  if (h5::exists(f.id(), "tripwire")) {
+    h5::Handle g = h5::open_group(f.id(), "tripwire");
+    h5::read_attr(g.id(), "message", trip_msg);
+  }
+  if (h5::exists(f.id(), "particles/all/position/time"))
+    snaps = static_cast<long long>(h5::read<double>(f.id(), "particles/all/position/time").size());
+  if (h5::exists(f.id(), "observables/V_L/time"))
+    series = static_cast<long long>(h5::read<double>(f.id(), "observables/V_L/time").size());
+
+  std::ostringstream os;
+  if (json) {
+    os << "{\"path\": " << json_string(path) << ", \"format\": \"chute-run\", \"state\": " << json_string(s.state)
+       << ", \"steady\": " << (s.steady ? "true" : "false") << ", \"steady_since\": " << json_number(s.steady_since)
+       << ", \"regime\": " << json_string(s.regime) << ", \"duration\": " << json_number(s.duration)
+       << ", \"holdup\": " << json_number(s.holdup) << ", \"angle_deg\": " << json_number(s.angle_deg)
+       << ", \"length\": " << json_number(s.length) << ", \"width\": " << json_number(s.width)
+       << ", \"grain_friction\": " << json_number(s.grain_friction)
+       << ", \"wall_friction\": " << json_number(s.wall_friction)
+       << ", \"stiffness\": " << json_number(s.stiffness) << ", \"grains\": " << grains
+       << ", \"dt\": " << json_number(dt) << ", \"checkpoint_time\": " << json_number(t_ckpt)
+       << ", \"snapshots\": " << snaps << ", \"series_samples\": " << series
+       << ", \"code_version\": " << json_string(code_version) << ", \"start_time\": " << json_string(start)
+       << ", \"end_time\": " << json_string(end) << ", \"interrupted_by\": " << json_string(interrupted)
+       << ", \"tripwire\": " << json_string(trip_msg);
+    for (const auto& [k, v] : s.scalars)
+      os << ", " << json_string(k) << ": " << json_number(v.value) << ", " << json_string(k + "_stderr")
+         << ": " << json_number(v.stderr_);
+    os << ", \"scene_origin\": " << json_string(origin) << ", \"scene\": " << json_string(scene_text) << "}\n";
+    return os.str();
+  }
+  os << std::setprecision(6);
+  os << path << ": chute run, state " << s.state;
+  if (!interrupted.empty() && s.state == "running") os << " (interrupted by " << interrupted << "; resume with chute dem run --resume " << path << ")";
+  os << "\n  duration     " << s.duration << " (checkpoint at t = " << t_ckpt << ", dt = " << dt << ")\n"
+     << "  steady       " << (s.steady ? "yes, since t = " + std::to_string(s.steady_since) : std::string("no (not steady)"))
+     << "\n  regime       " << s.regime << "\n  grains       " << grains << "\n  geometry     H = " << s.holdup
+     << ", theta = " << s.angle_deg << " deg, L = " << s.length << ", W = "
+     << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic")) << "\n  friction     grain "
+     << s.grain_friction << ", wall " << s.wall_friction << "; stiffness " << s.stiffness << "\n  output       "
+     << series << " series samples, " << snaps << " snapshots\n  code         " << code_version << ", "
+     << start << " .. " << end << "\n";
+  if (!trip_msg.empty()) os << "  tripwire     " << trip_msg << "\n";
+  os << "  summary:\n";
+  for (const auto& [k, v] : s.scalars) {
+    os << "    " << std::left << std::setw(16) << k << " " << v.value;
+    if (std::isfinite(v.stderr_)) os << " +- " << v.stderr_;
+    os << "\n";
+  }
+  os << "  scene (" << origin << "):\n";
+  std::istringstream in(scene_text);
+  for (std::string line; std::getline(in, line);) os << "    " << line << "\n";
+  return os.str();
+}
+
+void add_more_dem_commands(CLI::App& dem) {
+  CLI::App* run = nullptr;
+  try {
+    run = dem.get_subcommand("run");
+  } catch (const CLI::OptionNotFound&) {
+  }
+  if (run) {
+    RunControl& c = cli_run_control();
+    run->add_option("--progress-interval", c.progress_interval_s,
+                    "seconds between progress lines off a terminal (default: run.progress_interval)");
+    run->add_flag("--overwrite", c.overwrite, "replace an existing output file");
+    run->add_option("--stop-after", c.stop_after_time,
+                    "checkpoint and stop at this simulated time, as on SIGTERM (testing, batch slices)");
+  }
+  struct InfoOpts {
+    std::string path;
+    bool json = false;
+  };
+  auto o = std::make_shared<InfoOpts>();
+  auto* c = dem.add_subcommand("info", "Describe a run file: scene, state, duration, summary numbers");
+  c->add_option("run", o->path, "run file (HDF5)")->required();
+  c->add_flag("--json", o->json, "print JSON");
+  c->callback([o] { std::cout << run_info(o->path, o->json); });
+}
 
 } // namespace chute::dem

@@ -55,6 +55,8 @@ const std::vector<KeySpec>& schema() {
       {"contact.steps_per_collision", Kind::Real, "50", 5, 1e5, false, false, {}, "dt = t_c,min / steps_per_collision"},
       {"contact.dt", Kind::Real, "", 0, kInf, true, false, {}, "explicit time step; must be <= t_c,min/5 (stability)"},
       {"contact.skin", Kind::Real, "0.2", 0, 2, true, false, {}, "Verlet-list skin [D]"},
+      {"contact.limit_damping", Kind::Bool, "true", 0, 0, false, false, {}, "clamp the normal force at zero (no attractive dashpot force at separation; LAMMPS limit_damping)"},
+      {"contact.force_loop", Kind::String, "\"auto\"", 0, 0, false, false, {"auto", "general"}, "auto: the variant the scene's effects need; general: always the full frictional loop (tests)"},
       {"contact.calibrate_discrete", Kind::Bool, "true", 0, 0, false, false, {}, "tune gamma_n and k_t so the measured e_n, beta_0 at this dt equal the targets"},
       {"run.duration", Kind::Real, "2.0", 0, 1e9, true, false, {}, "simulated time (mode = \"duration\") [sqrt(D/g)]"},
       {"run.seed", Kind::Integer, "1", 0, 9.2e18, false, false, {}, "random seed of the initial packing"},
@@ -66,6 +68,7 @@ const std::vector<KeySpec>& schema() {
       {"run.steady_tolerance", Kind::Real, "0.01", 0, 1, true, false, {}, "steady when block averages of V_L and E_k drift less than this (relative)"},
       {"run.steady_window", Kind::Real, "100.0", 0, 1e9, true, false, {}, "window of the steady-state detector [time]"},
       {"run.threads", Kind::Integer, "0", 0, 4096, false, false, {}, "OpenMP threads (0: OpenMP default)"},
+      {"run.progress_interval", Kind::Real, "30.0", 0, 1e9, true, false, {}, "seconds between progress lines when not on a terminal (a terminal gets one updating line)"},
       {"output.series_interval", Kind::Real, "0.5", 0, 1e9, true, false, {}, "time between time-series samples"},
       {"output.snapshot_interval", Kind::Real, "0.0", 0, 1e9, false, false, {}, "time between particle snapshots (0: final only)"},
       {"output.sample_interval", Kind::Real, "0.05", 0, 1e9, true, false, {}, "time between diagnostic samples in the averaging window"},
@@ -336,6 +339,8 @@ Scene parse_scene(const std::string& text, const std::string& origin,
   s.dt = get_opt(t, "contact.dt");
   s.skin = get_real(t, "contact.skin");
   s.calibrate_discrete = t.at_path("contact.calibrate_discrete").value_or(true);
+  s.limit_damping = t.at_path("contact.limit_damping").value_or(true);
+  s.force_loop = t.at_path("contact.force_loop").value_or<std::string>("auto");
   s.duration = get_real(t, "run.duration");
   s.seed = static_cast<std::uint64_t>(t.at_path("run.seed").value_or<int64_t>(1));
   s.mode = t.at_path("run.mode").value_or<std::string>("duration");

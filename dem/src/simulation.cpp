@@ -155,6 +155,13 @@ Particles make_initial_packing(const Scene& s) {
       ++placed;
     }
   }
+  // No net momentum at the start: a bed on a flat base without rolling resistance would
+  // otherwise keep rolling as a whole at its initial mean velocity.
+  Vec3 mean{};
+  for (const auto& v : p.v) mean += v;
+  mean *= 1.0 / static_cast<double>(p.size());
+  if (p.size() > 1)
+    for (auto& v : p.v) v -= mean;
   return p;
 }
 

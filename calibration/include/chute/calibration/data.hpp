@@ -46,8 +46,8 @@ struct SkippedInput {
 
 /// All inputs of one command, sorted by kind.
 struct InputSet {
-  std::vector<runfile::RunSummary> runs; ///< steady runs only (from run files or runs tables)
-  std::vector<SkippedInput> skipped;     ///< runs not used, with the reason
+  std::vector<runfile::RunSummary> runs;      ///< steady runs only (from run files or runs tables)
+  std::vector<SkippedInput> skipped;          ///< runs not used, with the reason
   std::vector<FrictionPoint> friction_points; ///< from friction tables
   std::vector<ScalingPoint> scaling_points;   ///< from scaling tables
   std::vector<std::string> friction_tables, scaling_tables, run_sources;

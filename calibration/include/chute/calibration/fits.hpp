@@ -129,8 +129,8 @@ struct WallLoadOptions {
   double p_free_max_rel = 0.25;
   FitOptions fit;
 };
-FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const WallLoadOptions& options,
-                        std::vector<SkippedInput>& skipped);
+FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs,
+                        const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
 
 // ---------------------------------------------------------------- all closures
 struct ClosureOptions {

@@ -17,7 +17,9 @@ struct GslMatrixFree {
   void operator()(gsl_matrix* m) const noexcept { gsl_matrix_free(m); }
 };
 struct GslNlinearFree {
-  void operator()(gsl_multifit_nlinear_workspace* w) const noexcept { gsl_multifit_nlinear_free(w); }
+  void operator()(gsl_multifit_nlinear_workspace* w) const noexcept {
+    gsl_multifit_nlinear_free(w);
+  }
 };
 struct GslRngFree {
   void operator()(gsl_rng* r) const noexcept { gsl_rng_free(r); }

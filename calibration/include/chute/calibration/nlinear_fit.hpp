@@ -51,12 +51,12 @@ std::string to_string(Method m);
 
 struct FitOptions {
   Method method = Method::lm_accel;
-  bool fallback = true;      ///< if the method fails, retry once with the other one
+  bool fallback = true; ///< if the fit is not ok(), retry once with the other method
   std::size_t max_iterations = 1000;
-  double xtol = 1e-12;       ///< GSL test: small relative step
-  double gtol = 1e-12;       ///< GSL test: small scaled gradient
-  double ftol = 0.0;         ///< GSL test: small relative change of the cost
-  double avmax = 0.75;       ///< geodesic acceleration: largest |a|/|v| accepted
+  double xtol = 1e-12; ///< GSL test: small relative step
+  double gtol = 1e-12; ///< GSL test: small scaled gradient
+  double ftol = 0.0;   ///< GSL test: small relative change of the cost
+  double avmax = 0.75; ///< geodesic acceleration: largest |a|/|v| accepted
   CovarianceScaling scaling = CovarianceScaling::chi2_dof;
   double max_relative_error = 1.0; ///< stderr > this * scale: not identifiable
   double max_condition = 1e8;      ///< of the column-normalized weighted Jacobian
@@ -74,11 +74,11 @@ struct Parameter {
 struct FitResult {
   std::string model;
   std::vector<Parameter> params;
-  std::vector<double> covariance; ///< row-major, params.size()^2, in physical parameters
-  std::vector<double> residuals;  ///< model - data, per point
+  std::vector<double> covariance;           ///< row-major, params.size()^2, in physical parameters
+  std::vector<double> residuals;            ///< model - data, per point
   std::vector<double> normalized_residuals; ///< (model - data) / sigma
-  double chi2 = 0.0;     ///< sum of normalized_residuals^2
-  double chi2_dof = 0.0; ///< chi2 / (n - p_free)
+  double chi2 = 0.0;                        ///< sum of normalized_residuals^2
+  double chi2_dof = 0.0;                    ///< chi2 / (n - p_free)
   std::size_t n_points = 0;
   std::size_t dof = 0;
   bool converged = false;
@@ -87,8 +87,9 @@ struct FitResult {
   std::string reason;             ///< why the iteration stopped
   std::string method;             ///< "lm", "lm_accel" or "closed form"
   std::size_t iterations = 0;
-  double condition_number = 0.0;  ///< of the column-normalized weighted Jacobian
-  std::vector<std::string> problems; ///< why the fit is not usable (not converged, not identifiable)
+  double condition_number = 0.0; ///< of the column-normalized weighted Jacobian
+  std::vector<std::string>
+      problems; ///< why the fit is not usable (not converged, not identifiable)
   std::vector<std::string> warnings; ///< things to know that do not make the fit unusable
 
   bool ok() const { return converged && identifiable; }
@@ -112,7 +113,8 @@ public:
 
 private:
   FitResult solve_once(const std::vector<double>& u0, Method method) const;
-  void finish(FitResult& r, const std::vector<double>& u, const double* weighted_jac) const;
+  void finish(FitResult& r, const std::vector<double>& u, const double* weighted_jac,
+              bool no_progress_at_start) const;
   const Residual& residual_;
   std::vector<double> sigma_;
   FitOptions options_;

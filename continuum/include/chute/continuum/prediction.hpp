@@ -35,6 +35,7 @@ struct LumpedOptions {
   double start_velocity = 0.0;   // initial V_L: from rest by default
   double froude_cap = 1e8;       // Fr_L above which "no steady state" (runaway)
   long max_steps = 200000;
+  bool find_limiting_angle = true; // on runaway (a grid computes it once per H instead)
 };
 
 struct TransverseOptions {
@@ -42,8 +43,10 @@ struct TransverseOptions {
   double rtol = 1e-6;
   double atol = 1e-9;
   bool start_from_lumped = true; // initial u(y) = lumped V_L when the lumped model is steady
-  double froude_cap = 1e6;       // mean Fr above which the integration reports runaway
-  double stop_velocity = 1e-3;   // max u below which the flow counts as arrested
+  // Mean Fr_L above which the integration reports runaway. Far above the DEM's steady flows
+  // (Fr_b < 50); at larger u CVODE's error (rtol u) swamps the plug's velocity differences.
+  double froude_cap = 500.0;
+  double stop_velocity = 1e-3;   // max u below max(this, eps W) counts as arrested
   double friction_reg = 1e-6;    // u_r of the sign regularisation u / sqrt(u^2 + u_r^2)
   long max_steps = 500000;
 };

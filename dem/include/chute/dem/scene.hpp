@@ -36,6 +36,8 @@ struct Scene {
   std::optional<double> dt;              ///< explicit time step (overrides steps_per_collision)
   double skin = 0.2;                     ///< Verlet skin [D]
   bool calibrate_discrete = true;        ///< tune gamma_n, k_t so the *measured* e, beta hit targets
+  bool limit_damping = true;             ///< clamp F_n >= 0 (see normal_spring_dashpot.hpp)
+  std::string force_loop = "auto";       ///< "auto" | "general" (the full frictional variant)
   // [run]
   double duration = 2.0;
   std::uint64_t seed = 1;

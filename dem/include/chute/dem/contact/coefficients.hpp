@@ -14,6 +14,7 @@ enum class ContactType { GrainGrain, GrainWall };
 /// Derived constants of one contact type and how they were obtained.
 struct ContactCoefficients {
   double kn = 0, gamma_n = 0, kt = 0, gamma_t = 0, mu = 0;
+  bool limit_damping = true; ///< clamp F_n >= 0 (no attractive dashpot force)
   double m_eff = 0;        ///< reduced mass: m/2 grain-grain, m grain-wall (wall mass infinite)
   double t_c = 0;          ///< duration of a head-on collision (damped half period)
   double e_target = 0, beta_target = 0;
@@ -21,7 +22,7 @@ struct ContactCoefficients {
   std::string normal_source;     ///< "restitution", "restitution+discrete" or "expert gamma_n"
   std::string tangential_source; ///< "beta_0", "beta_0+discrete" or "expert kt_over_kn"
 
-  NormalSpringDashpot normal() const noexcept { return {kn, gamma_n}; }
+  NormalSpringDashpot normal() const noexcept { return {kn, gamma_n, limit_damping}; }
   TangentialSpringCoulomb tangential() const noexcept { return {kt, gamma_t, mu}; }
 };
 

@@ -34,7 +34,7 @@ struct ContactLaw {
     ContactForce out;
     out.fn = fn;
     out.total = fn * n;
-    if (diss) *diss += dt * normal.dissipation_rate(vn, m_eff);
+    if (diss) *diss += dt * normal.dissipation_rate(delta, vn, fn);
     if constexpr (Tangential::kHasHistory) {
       const Vec3 vt = v_rel - vn * n;
       out.tangential = tangential.force(n, vt, std::fabs(fn), m_eff, dt, xi, diss);

@@ -1,0 +1,282 @@
+// The closures of the reduced model besides mu(Fr): boundary velocities (paper, eq. vbw_eq),
+// the slip correlation (paper, sec. 6) and the side-wall load (closures.hpp WallLoad).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "chute/calibration/fits.hpp"
+#include "chute/common/error.hpp"
+
+namespace chute::calibration {
+
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(3);
+  os << v;
+  return os.str();
+}
+
+bool has_with_error(const runfile::RunSummary& s, const std::string& key) {
+  const double e = s.stderr_of(key);
+  return s.has(key) && e > 0.0 && std::isfinite(e);
+}
+
+// Renames the two parameters of a line fit.
+void rename(FitResult& r, const std::string& slope, const std::string& intercept) {
+  r.params[0].name = slope;
+  r.params[1].name = intercept;
+}
+
+} // namespace
+
+FitResult fit_boundary_velocity(const std::vector<runfile::RunSummary>& runs, Boundary which,
+                                double alpha, std::vector<SkippedInput>& skipped) {
+  const std::string key = which == Boundary::basal ? "V_b" : "V_w";
+  std::vector<double> x, y, sigma;
+  for (const auto& s : runs) {
+    if (!has_with_error(s, key) || !s.has("V_L") || !(s.holdup > 0.0)) {
+      skipped.push_back({s.path, key + " relation: needs " + key + " with a positive " + key +
+                                     "_stderr, V_L and holdup"});
+      continue;
+    }
+    x.push_back(s.value("V_L") / std::pow(s.holdup, alpha)); // paper, eq. vbw_eq
+    y.push_back(s.value(key));
+    sigma.push_back(s.stderr_of(key));
+  }
+  FitResult r = fit_line(x, y, sigma, key + " vs V_L/H^alpha");
+  rename(r, "slope", "intercept");
+  r.warnings.push_back("errors of V_L are neglected (only those of " + key + " weight the fit)");
+  return r;
+}
+
+FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
+                   std::vector<SkippedInput>& skipped) {
+  std::vector<double> x, y, sigma;
+  std::size_t dense = 0;
+  for (const auto& s : runs) {
+    if (!s.has("g_b") || !s.has("T_b") || !(s.value("T_b") > 0.0)) {
+      skipped.push_back({s.path, "slip relation: needs g_b and T_b > 0"});
+      continue;
+    }
+    double fr = std::numeric_limits<double>::quiet_NaN(), e = fr;
+    if (has_with_error(s, "Fr_b")) {
+      fr = s.value("Fr_b");
+      e = s.stderr_of("Fr_b");
+    } else if (has_with_error(s, "V_b") && s.holdup > 0) {
+      const double scale = std::sqrt(s.holdup * std::cos(s.angle_deg * kDeg));
+      fr = s.value("V_b") / scale;
+      e = s.stderr_of("V_b") / scale;
+    } else {
+      skipped.push_back(
+          {s.path, "slip relation: needs Fr_b (or V_b) with a positive standard error"});
+      continue;
+    }
+    if (fr < min_fr) {
+      ++dense;
+      continue;
+    }
+    x.push_back(s.value("g_b") / std::sqrt(s.value("T_b")));
+    y.push_back(fr);
+    sigma.push_back(e);
+  }
+  FitResult r = fit_line(x, y, sigma, "Fr_b vs g_b/sqrt(T_b)");
+  rename(r, "slope", "intercept");
+  if (dense)
+    r.warnings.push_back(std::to_string(dense) + " run(s) with Fr_b < " + fmt(min_fr) +
+                         " left out (paper: the correlation fails for dense flows); selecting on "
+                         "the fitted Fr_b biases the line slightly near the cut");
+  return r;
+}
+
+namespace {
+
+// lambda/lambda_h = c0 + c1 Fr^p with p free: J = [1, Fr^p, c1 Fr^p ln Fr].
+class WallLoadResidual final : public Residual {
+public:
+  WallLoadResidual(std::vector<double> fr, std::vector<double> y)
+      : fr_(std::move(fr)), y_(std::move(y)) {}
+  std::size_t n() const override { return fr_.size(); }
+  std::size_t p() const override { return 3; }
+  std::vector<std::string> names() const override { return {"c0", "c1", "p"}; }
+  void evaluate(const double* c, double* f) const noexcept override {
+    for (std::size_t i = 0; i < fr_.size(); ++i)
+      f[i] = c[0] + c[1] * std::pow(fr_[i], c[2]) - y_[i];
+  }
+  void jacobian(const double* c, double* jac) const noexcept override {
+    for (std::size_t i = 0; i < fr_.size(); ++i) {
+      const double q = std::pow(fr_[i], c[2]);
+      jac[i * 3] = 1.0;
+      jac[i * 3 + 1] = q;
+      jac[i * 3 + 2] = c[1] * q * std::log(fr_[i]);
+    }
+  }
+  double identifiability_scale(std::size_t j, const double* c) const noexcept override {
+    return j == 0 ? std::abs(c[0]) : j == 1 ? 0.0 : std::max(std::abs(c[2]), 0.5);
+  }
+
+private:
+  std::vector<double> fr_, y_;
+};
+
+// Expands a fit with parameters (c0, c1[, p]) to (c0, c1, p, phi) with a 4x4 covariance.
+FitResult expand_wall_load(FitResult r, double p_fixed, double phi) {
+  const std::size_t k = r.params.size();
+  std::vector<double> c(16, 0.0);
+  for (std::size_t i = 0; i < k; ++i)
+    for (std::size_t j = 0; j < k; ++j) c[i * 4 + j] = r.covariance[i * k + j];
+  r.covariance = c;
+  if (k == 2) r.params.push_back({"p", p_fixed, 0.0, true});
+  r.params.push_back({"phi", phi, 0.0, true});
+  return r;
+}
+
+} // namespace
+
+FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const WallLoadOptions& opt,
+                        std::vector<SkippedInput>& skipped) {
+  std::vector<double> fr, y, sigma;
+  for (const auto& s : runs) {
+    if (!has_with_error(s, "lambda") || !s.has("V_L") || !(s.width > 0.0) || !(s.holdup > 0.0)) {
+      skipped.push_back({s.path, "wall load: needs lambda with a positive lambda_stderr, V_L, "
+                                 "holdup and a finite width (not periodic in y)"});
+      continue;
+    }
+    laws::WallLoad wl;
+    wl.phi = opt.phi;
+    const double lh = wl.hydrostatic(s.holdup, s.width); // lambda_h = H/(phi W)
+    const double f = laws::froude(s.value("V_L"), s.holdup, s.angle_deg * kDeg);
+    if (!(f > 0.0)) {
+      skipped.push_back(
+          {s.path, "wall load: Fr = V_L/sqrt(H cos theta) = " + fmt(f) + " (must be > 0)"});
+      continue;
+    }
+    fr.push_back(f);
+    y.push_back(s.value("lambda") / lh);
+    sigma.push_back(s.stderr_of("lambda") / lh);
+  }
+  if (fr.size() <= 2)
+    throw InputError("wall load: the fit of lambda/lambda_h = c0 + c1 Fr^p needs at least 3 runs "
+                     "with lambda and a finite width; got " +
+                     std::to_string(fr.size()));
+
+  auto fixed_p = [&](double p) {
+    std::vector<double> x;
+    for (double f : fr) x.push_back(std::pow(f, p));
+    FitResult r = fit_line(x, y, sigma, "lambda/lambda_h = c0 + c1 Fr^p", opt.fit);
+    // the line's slope is c1 and its intercept c0: reorder to (c0, c1)
+    std::swap(r.params[0], r.params[1]);
+    std::swap(r.covariance[0], r.covariance[3]);
+    r.params[0].name = "c0";
+    r.params[1].name = "c1";
+    return r;
+  };
+  FitResult f1 = fixed_p(1.0), f2 = fixed_p(2.0);
+  FitResult best = f2.chi2 < f1.chi2 ? f2 : f1;
+  const double best_p = f2.chi2 < f1.chi2 ? 2.0 : 1.0;
+
+  std::string why_not_free;
+  if (fr.size() > 3) {
+    WallLoadResidual res(fr, y);
+    NlinearFit fit(res, sigma, opt.fit);
+    FitResult free = fit.solve({best.params[0].value, best.params[1].value, best_p});
+    free.model = "lambda/lambda_h = c0 + c1 Fr^p";
+    const double p = free.value("p"), sp = free.stderr_of("p");
+    if (free.ok() && sp < opt.p_free_max_rel * std::abs(p) && p > 0.0) {
+      free.warnings.push_back("p fitted free: " + fmt(p) + " +- " + fmt(sp));
+      return expand_wall_load(free, p, opt.phi);
+    }
+    why_not_free = free.ok() ? "stderr(p) = " + fmt(sp) + " is not below " +
+                                   fmt(100 * opt.p_free_max_rel) + " % of p = " + fmt(p)
+                             : (free.problems.empty() ? free.reason : free.problems.front());
+  } else {
+    why_not_free = "too few runs (" + std::to_string(fr.size()) + ") for 3 parameters";
+  }
+  best.warnings.push_back("p fixed at " + fmt(best_p) + " (chi2 " + fmt(f1.chi2) + " for p = 1, " +
+                          fmt(f2.chi2) + " for p = 2); free p not used: " + why_not_free);
+  if (best.ok() && !(std::abs(best.params[1].value) > 2.0 * best.params[1].stderr_))
+    best.warnings.push_back("c1 is within 2 sigma of 0: the data are consistent with the "
+                            "hydrostatic load lambda = lambda_h c0");
+  return expand_wall_load(best, best_p, opt.phi);
+}
+
+// ---------------------------------------------------------------- everything
+Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
+  Closures c;
+  c.skipped = in.skipped;
+  std::vector<SkippedInput> notes_skipped;
+
+  // 1. friction: together and separately
+  std::vector<FrictionPoint> pts = friction_points_from_runs(in.runs, c.skipped);
+  pts.insert(pts.end(), in.friction_points.begin(), in.friction_points.end());
+  if (pts.empty())
+    throw InputError(
+        "closures: no friction points (no steady run with mu_b/mu_w, no friction table)");
+  c.friction = fit_friction(pts, opt.friction, "friction (basal + wall)");
+  std::vector<FrictionPoint> basal, wall;
+  for (const auto& p : pts) {
+    if (p.boundary == Boundary::basal) basal.push_back(p);
+    if (p.boundary == Boundary::wall) wall.push_back(p);
+  }
+  const std::size_t np = opt.friction.mu_sat ? 2 : 3;
+  auto separate = [&](const std::vector<FrictionPoint>& v, const char* name,
+                      std::optional<FitResult>& out) {
+    if (v.size() > np) {
+      FrictionOptions o = opt.friction;
+      o.start.reset();
+      out = fit_friction(v, o, std::string("friction (") + name + ")");
+    } else {
+      c.notes.push_back(std::string("friction (") + name + "): " + std::to_string(v.size()) +
+                        " points, not enough for a separate fit");
+    }
+  };
+  separate(basal, "basal", c.friction_basal);
+  separate(wall, "wall", c.friction_wall);
+  if (c.friction_basal && c.friction_wall && c.friction_basal->ok() && c.friction_wall->ok())
+    c.collapse = collapse_test(*c.friction_basal, *c.friction_wall);
+
+  // 2. scaling
+  std::vector<ScalingPoint> sp = scaling_points_from_runs(in.runs, c.skipped);
+  sp.insert(sp.end(), in.scaling_points.begin(), in.scaling_points.end());
+  if (sp.size() > 3)
+    c.scaling = fit_scaling(sp);
+  else
+    c.notes.push_back("scaling: " + std::to_string(sp.size()) +
+                      " points, not enough for alpha, a, b");
+  if (c.scaling && c.scaling->ok()) {
+    c.alpha_used = c.scaling->value("alpha");
+  } else {
+    c.alpha_used = paper::alpha;
+    c.notes.push_back("boundary velocities use the paper's alpha = 0.2 (no usable scaling fit)");
+  }
+
+  // 3. boundary velocities, slip; 4. wall load. Without data these are absent (noted).
+  auto attempt = [&](const char* name, auto&& f, std::optional<FitResult>& out) {
+    try {
+      out = f();
+    } catch (const InputError& e) {
+      c.notes.push_back(std::string(name) + ": not fitted (" + e.what() + ")");
+    }
+  };
+  attempt(
+      "V_b relation",
+      [&] { return fit_boundary_velocity(in.runs, Boundary::basal, c.alpha_used, notes_skipped); },
+      c.boundary_basal);
+  attempt(
+      "V_w relation",
+      [&] { return fit_boundary_velocity(in.runs, Boundary::wall, c.alpha_used, notes_skipped); },
+      c.boundary_wall);
+  attempt(
+      "slip relation", [&] { return fit_slip(in.runs, opt.slip_min_fr, notes_skipped); }, c.slip);
+  attempt(
+      "wall load", [&] { return fit_wall_load(in.runs, opt.wall_load, notes_skipped); },
+      c.wall_load);
+  c.skipped.insert(c.skipped.end(), notes_skipped.begin(), notes_skipped.end());
+  return c;
+}
+
+} // namespace chute::calibration

@@ -1,0 +1,48 @@
+#pragma once
+/// @file
+/// @brief The fit-and-compare suite: DEM run summaries against model predictions.
+///
+/// Per steady run: V_L (required), V_b and mu_b (when the run has them) and the transverse
+/// profile vx_y(y) (when the run has one and side walls), each with a relative error
+/// |model - DEM| / |DEM| (profile: RMS(model - DEM) / RMS(DEM) at the DEM's y, model linearly
+/// interpolated); a run passes when every error is within the tolerance. Uses only the inline
+/// parts of RunSummary, so this library does not link the HDF5 reader (the CLI reads the files).
+#include <string>
+#include <vector>
+
+#include "chute/continuum/calibration.hpp"
+#include "chute/continuum/prediction.hpp"
+#include "chute/runfile/summary.hpp"
+
+namespace chute::continuum {
+
+struct Metric {
+  std::string key; // V_L, V_b, mu_b, profile_vx_y
+  double dem = kNaN, dem_stderr = kNaN, model = kNaN, rel_error = kNaN;
+  bool pass = false;
+};
+
+struct RunComparison {
+  std::string path;
+  std::string outcome; // pass | fail | skipped
+  std::string reason;  // why skipped or failed
+  double holdup = kNaN, angle_deg = kNaN, width = kNaN;
+  std::string model_status;
+  std::vector<Metric> metrics;
+};
+
+struct CompareOptions {
+  double tolerance = 0.25;
+  std::string model = "lumped"; // for V_L, V_b, mu_b; the profile always uses the transverse model
+  TransverseOptions transverse;
+  LumpedOptions lumped;
+};
+
+RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSummary& run,
+                          const CompareOptions& opt);
+
+/// RMS(model - dem) / RMS(dem) with the model profile interpolated at the DEM's y.
+double profile_rms_relative(const std::vector<double>& y_model, const std::vector<double>& v_model,
+                            const std::vector<double>& y_dem, const std::vector<double>& v_dem);
+
+} // namespace chute::continuum

@@ -1,0 +1,108 @@
+#include "chute/continuum/compare.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "chute/common/error.hpp"
+#include "chute/continuum/lumped.hpp"
+#include "chute/continuum/transverse.hpp"
+
+namespace chute::continuum {
+
+double profile_rms_relative(const std::vector<double>& ym, const std::vector<double>& vm,
+                            const std::vector<double>& yd, const std::vector<double>& vd) {
+  if (ym.size() < 2 || ym.size() != vm.size() || yd.empty() || yd.size() != vd.size()) return kNaN;
+  double num = 0.0, den = 0.0;
+  for (size_t k = 0; k < yd.size(); ++k) {
+    const double y = std::clamp(yd[k], ym.front(), ym.back());
+    const size_t j = std::min<size_t>(
+        std::upper_bound(ym.begin(), ym.end(), y) - ym.begin(), ym.size() - 1);
+    const size_t i = j - 1;
+    const double w = (y - ym[i]) / (ym[j] - ym[i]);
+    const double m = (1.0 - w) * vm[i] + w * vm[j];
+    num += (m - vd[k]) * (m - vd[k]);
+    den += vd[k] * vd[k];
+  }
+  return den > 0.0 ? std::sqrt(num / den) : kNaN;
+}
+
+RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSummary& run,
+                          const CompareOptions& opt) {
+  RunComparison rc;
+  rc.path = run.path;
+  rc.holdup = run.holdup;
+  rc.angle_deg = run.angle_deg;
+  rc.width = run.width;
+  if (!run.steady) {
+    rc.outcome = "skipped";
+    rc.reason = "not steady (state " + run.state + ", regime " + run.regime + ")";
+    return rc;
+  }
+  if (!std::isfinite(run.holdup) || !std::isfinite(run.angle_deg)) {
+    rc.outcome = "skipped";
+    rc.reason = "the summary has no holdup or angle_deg";
+    return rc;
+  }
+  if (!run.has("V_L")) {
+    rc.outcome = "skipped";
+    rc.reason = "the summary has no V_L";
+    return rc;
+  }
+  Scene scene{run.holdup, rad(run.angle_deg), run.width};
+  try {
+    validate(scene);
+  } catch (const InputError& e) {
+    rc.outcome = "skipped";
+    rc.reason = e.what();
+    return rc;
+  }
+  const Prediction p = opt.model == "transverse" && scene.has_walls()
+                           ? predict_transverse(calib, scene, opt.transverse, opt.lumped)
+                           : predict_lumped(calib, scene, opt.lumped);
+  rc.model_status = to_string(p.status);
+  if (p.status != Status::steady) {
+    rc.outcome = "fail";
+    rc.reason = "the DEM run is steady but the model predicts " + rc.model_status;
+    if (p.status == Status::runaway)
+      rc.reason += " (limiting angle " + json_number(deg(p.limiting_angle)) + " deg for this H)";
+    return rc;
+  }
+  auto add = [&](const char* key, double model) {
+    if (!run.has(key)) return;
+    Metric m;
+    m.key = key;
+    m.dem = run.scalars.at(key).value;
+    m.dem_stderr = run.scalars.at(key).stderr_;
+    m.model = model;
+    m.rel_error = std::abs(model - m.dem) / std::abs(m.dem);
+    m.pass = m.rel_error <= opt.tolerance;
+    rc.metrics.push_back(m);
+  };
+  add("V_L", p.V_L);
+  add("V_b", p.V_b);
+  add("mu_b", p.mu_b);
+  const auto y = run.profiles.find("y"), vx = run.profiles.find("vx_y");
+  if (scene.has_walls() && y != run.profiles.end() && vx != run.profiles.end() &&
+      y->second.size() == vx->second.size() && !y->second.empty()) {
+    const Prediction t = p.model == "transverse"
+                             ? p
+                             : predict_transverse(calib, scene, opt.transverse, opt.lumped);
+    Metric m;
+    m.key = "profile_vx_y";
+    if (t.status == Status::steady) {
+      m.rel_error = profile_rms_relative(t.y, t.vx_y, y->second, vx->second);
+      m.pass = m.rel_error <= opt.tolerance;
+    }
+    rc.metrics.push_back(m);
+  }
+  rc.outcome = "pass";
+  for (const auto& m : rc.metrics)
+    if (!m.pass) {
+      rc.outcome = "fail";
+      rc.reason += (rc.reason.empty() ? "" : ", ") + m.key + " off by " +
+                   json_number(m.rel_error * 100.0) + " %";
+    }
+  return rc;
+}
+
+} // namespace chute::continuum

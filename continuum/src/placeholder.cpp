@@ -1,1 +1,0 @@
-#include "chute/laws/closures.hpp"

@@ -1,0 +1,52 @@
+#pragma once
+// The flow regime of a steady run: U, SR, R-, C, AC (paper, secs. 3 and 5). The paper names
+// the regimes from maps and figures; the thresholds below are OUR reading of it, documented so
+// the classification can be argued with (and changed in one place):
+//  1. not steady (run not steady)                         -> "not steady"
+//  2. supported: a dense core above a dilute basal layer. On the grain-scale smoothed phi map:
+//     phi_max >= 0.3, the core (position of phi_max) at z* >= 2 D, and the basal layer under
+//     it (smoothed phi of the row centred nearest z = D/2 at y*) phi_base <= 0.5 phi_max.
+//       C  if std(S) < 0.05 and |<S>| < 0.05 (symmetric core),
+//       AC otherwise (the paper: S "becomes significant" with the rocking core at >= 30 deg).
+//  3. dense (not supported):
+//       U  if max|Omega_x| < 0.1 sqrt(g/D) (the paper: "less than 1e-1" for U),
+//       else rolls: SR if the roll centres (stream-function extrema) lie within W/6 of the side
+//       walls, R- if further in with downward flow at the centre, "R+" if upward (never seen in
+//       the paper; reported honestly rather than forced into R-).
+// The layering index is reported beside the regime but not used: the paper notes it falls
+// progressively over U -> R- -> supported, so it does not mark a transition by itself.
+#include <string>
+#include <vector>
+
+#include "chute/dem/diagnostics/coarse_graining.hpp"
+
+namespace chute::dem::diag {
+
+struct RegimeCriteria {
+  double supported_phi_max = 0.3;
+  double supported_core_height = 2.0;
+  double supported_base_ratio = 0.5;
+  double asymmetric_skewness = 0.05;
+  double roll_vorticity = 0.1;
+  double side_roll_fraction = 1.0 / 6.0;
+};
+
+/// The dense core on the smoothed phi map.
+struct Core {
+  double phi_max = 0, y = 0, z = 0, phi_base = 0;
+};
+Core find_core(const Grid& g, const std::vector<double>& phi_smoothed);
+
+struct RegimeInputs {
+  bool steady = false;
+  Core core;
+  double max_vorticity = 0;
+  double roll_centre_distance = 0; ///< NaN when periodic in y
+  int roll_sense = 0;
+  double skewness_std = 0, skewness_mean = 0; ///< NaN when periodic in y
+  double width = 0;
+};
+
+std::string classify_regime(const RegimeInputs& in, const RegimeCriteria& c = {});
+
+} // namespace chute::dem::diag

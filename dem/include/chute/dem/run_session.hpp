@@ -1,0 +1,55 @@
+#pragma once
+// The production run behind `chute dem run` as a library call, so tests can drive it in
+// process (hooks, interruption) and the CLI is a thin wrapper (run_driver.hpp).
+//
+// Run file: RUN.h5 (layout in README, "Run file format"), rewritten atomically at every
+// checkpoint: the new file is written as RUN.h5.tmp, flushed, fsync'ed and renamed over RUN.h5,
+// so at any moment (SIGKILL included) RUN.h5 is the last complete checkpoint. RUN.xmf next to
+// it lets ParaView open the particle snapshots as a time series.
+//
+// Exit protocol of the CLI: 0 finished; 1 tripped or failed (RunError); 2 bad input;
+// 130 / 143 interrupted by SIGINT / SIGTERM after writing a checkpoint (128 + signal, the
+// shell's convention, so a batch script can tell "resume me" from "done").
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <string>
+
+#include "chute/dem/run_driver.hpp"
+#include "chute/dem/simulation.hpp"
+
+namespace chute::dem {
+
+struct RunControl {
+  double progress_interval_s = -1;   ///< < 0: the scene's run.progress_interval
+  bool overwrite = false;            ///< replace an existing output file
+  double stop_after_time = -1;       ///< >= 0: act as on SIGTERM once t >= this (tests, --stop-after)
+  bool handle_signals = true;        ///< install SIGINT/SIGTERM handlers for the run
+  /// Test hook, called after every step before the tripwires (e.g. inject a NaN).
+  std::function<void(Simulation&, std::uint64_t step)> after_step;
+};
+
+struct RunOutcome {
+  std::string path, state; ///< state: running (interrupted) | finished | steady
+  bool steady = false;
+  double steady_since = 0, time = 0;
+  std::uint64_t step = 0;
+  int interrupted_by = 0;  ///< signal number, -1 for stop_after_time, 0 when not interrupted
+  double v_l = 0, v_l_stderr = 0;
+  std::size_t checkpoints = 0;
+  double checkpoint_seconds = 0; ///< wall time spent writing checkpoints (this process)
+  double last_file_bytes = 0;
+  double wall_seconds = 0;       ///< wall time of this process's stepping loop
+  double output_seconds = 0;     ///< wall time of series/snapshot/tally output (this process)
+};
+
+/// Runs (or resumes) a scene. Throws InputError (bad input) or RunError (tripwire, I/O).
+RunOutcome run_scene(const RunOptions& options, const RunControl& control = {});
+
+/// The options the CLI adds to `chute dem run` (add_more_dem_commands).
+RunControl& cli_run_control();
+
+/// `chute dem info`: the text or JSON description of a run file (throws InputError).
+std::string run_info(const std::string& path, bool json);
+
+} // namespace chute::dem

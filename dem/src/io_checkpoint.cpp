@@ -1,0 +1,122 @@
+// Engine state <-> HDF5 group (see chute/dem/io/checkpoint.hpp).
+#include "chute/dem/io/checkpoint.hpp"
+
+#include <string>
+
+#include "chute/common/error.hpp"
+#include "chute/dem/io/h5.hpp"
+
+namespace chute::dem::io {
+namespace {
+
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+
+void put_vec3(hid_t g, const std::string& name, const std::vector<Vec3>& v) {
+  h5::write(g, name, reinterpret_cast<const double*>(v.data()), {hsize_t(v.size()), 3});
+}
+
+std::vector<Vec3> get_vec3(hid_t g, const std::string& name, std::size_t expect,
+                           bool allow_empty = false) {
+  std::vector<hsize_t> dims;
+  auto flat = h5::read<double>(g, name, &dims);
+  const std::size_t rows = dims.empty() ? 0 : dims[0];
+  if ((dims.size() != 2 || dims[1] != 3 || rows != expect) && !(allow_empty && flat.empty()))
+    throw InputError("checkpoint dataset '" + name + "' has the wrong shape (expected " +
+                     std::to_string(expect) + " x 3; damaged checkpoint)");
+  std::vector<Vec3> out(rows);
+  for (std::size_t i = 0; i < rows; ++i) out[i] = {flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]};
+  return out;
+}
+
+template <class T>
+std::vector<T> get_n(hid_t g, const std::string& name, std::size_t expect) {
+  auto v = h5::read<T>(g, name);
+  if (v.size() != expect)
+    throw InputError("checkpoint dataset '" + name + "' has " + std::to_string(v.size()) +
+                     " values, expected " + std::to_string(expect) + " (damaged checkpoint)");
+  return v;
+}
+
+} // namespace
+
+void save_engine_state(hid_t g, const EngineState& s) {
+  const Particles& p = s.particles;
+  h5::attr(g, "step", static_cast<long long>(s.step));
+  h5::attr(g, "time", s.time);
+  h5::attr(g, "grains", static_cast<long long>(p.size()));
+  put_vec3(g, "x", p.x);
+  put_vec3(g, "v", p.v);
+  put_vec3(g, "w", p.w);
+  put_vec3(g, "f", p.f);
+  put_vec3(g, "t", p.t);
+  h5::write(g, "r", p.r);
+  h5::write(g, "m", p.m);
+  h5::write(g, "inv_m", p.inv_m);
+  h5::write(g, "inv_i", p.inv_i);
+  h5::write(g, "id", p.id);
+  h5::write(g, "img_x", p.img_x);
+  h5::write(g, "img_y", p.img_y);
+
+  const NeighbourList& nl = s.list;
+  h5::Handle lg = h5::create_group(g, "list");
+  h5::attr(lg.id(), "skin", nl.skin);
+  h5::attr(lg.id(), "rebuild_count", static_cast<long long>(nl.rebuild_count));
+  h5::write(lg.id(), "offsets", nl.offsets);
+  std::vector<std::uint32_t> ej(nl.entries.size());
+  std::vector<std::int32_t> es(4 * nl.entries.size());
+  for (std::size_t e = 0; e < nl.entries.size(); ++e) {
+    const PairEntry& en = nl.entries[e];
+    ej[e] = en.j;
+    es[4 * e] = en.sx, es[4 * e + 1] = en.sy, es[4 * e + 2] = en.kx, es[4 * e + 3] = en.ky;
+  }
+  h5::write(lg.id(), "j", ej);
+  h5::write(lg.id(), "images", es.data(), {hsize_t(nl.entries.size()), 4}); // sx, sy, kx, ky
+  put_vec3(lg.id(), "history", nl.history);
+  put_vec3(lg.id(), "x_at_rebuild", nl.x_at_rebuild);
+  for (int w = 0; w < 3; ++w) put_vec3(g, "wall_history_" + std::to_string(w), s.wall_history[w]);
+}
+
+EngineState load_engine_state(hid_t g) {
+  EngineState s;
+  long long step = 0, n = 0;
+  if (!h5::read_attr(g, "step", step) || !h5::read_attr(g, "time", s.time) ||
+      !h5::read_attr(g, "grains", n) || step < 0 || n <= 0)
+    throw InputError("the checkpoint has no step, time or grain count (damaged checkpoint)");
+  s.step = static_cast<std::uint64_t>(step);
+  const auto N = static_cast<std::size_t>(n);
+  Particles& p = s.particles;
+  p.x = get_vec3(g, "x", N);
+  p.v = get_vec3(g, "v", N);
+  p.w = get_vec3(g, "w", N);
+  p.f = get_vec3(g, "f", N);
+  p.t = get_vec3(g, "t", N);
+  p.r = get_n<double>(g, "r", N);
+  p.m = get_n<double>(g, "m", N);
+  p.inv_m = get_n<double>(g, "inv_m", N);
+  p.inv_i = get_n<double>(g, "inv_i", N);
+  p.id = get_n<std::int64_t>(g, "id", N);
+  p.img_x = get_n<std::int32_t>(g, "img_x", N);
+  p.img_y = get_n<std::int32_t>(g, "img_y", N);
+
+  h5::Handle lg = h5::open_group(g, "list");
+  NeighbourList& nl = s.list;
+  long long rc = 0;
+  if (!h5::read_attr(lg.id(), "skin", nl.skin) || !h5::read_attr(lg.id(), "rebuild_count", rc))
+    throw InputError("the checkpoint's neighbour list has no skin or rebuild count");
+  nl.rebuild_count = static_cast<std::uint64_t>(rc);
+  nl.offsets = get_n<std::uint32_t>(lg.id(), "offsets", N + 1);
+  const std::size_t M = nl.offsets.back();
+  auto ej = get_n<std::uint32_t>(lg.id(), "j", M);
+  auto es = get_n<std::int32_t>(lg.id(), "images", 4 * M);
+  nl.entries.resize(M);
+  for (std::size_t e = 0; e < M; ++e) {
+    if (ej[e] >= N) throw InputError("the checkpoint's neighbour list names a grain out of range");
+    nl.entries[e] = {ej[e], es[4 * e], es[4 * e + 1], es[4 * e + 2], es[4 * e + 3]};
+  }
+  nl.history = get_vec3(lg.id(), "history", M, true);
+  nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);
+  for (int w = 0; w < 3; ++w) s.wall_history[w] = get_vec3(g, "wall_history_" + std::to_string(w), N, true);
+  return s;
+}
+
+} // namespace chute::dem::io

@@ -1,0 +1,135 @@
+// Calibration file reader: values, defaults with notes, errors naming the key.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+
+#include "chute/common/error.hpp"
+#include "chute/continuum/calibration.hpp"
+
+using namespace chute::continuum;
+
+namespace {
+std::string write_tmp(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::temp_directory_path() / "chute_continuum_tests";
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+bool has_note(const Calibration& c, const std::string& prefix) {
+  for (const auto& n : c.notes)
+    if (n.rfind(prefix, 0) == 0) return true;
+  return false;
+}
+const char* kFull = R"(format = "chute-calibration"
+format_version = 1
+code_version = "test"
+created = "2026-01-01T00:00:00Z"
+command = "chute calibrate closures"
+runs = ["a.h5"]
+[friction]
+mu_min = 0.2
+mu_min_stderr = 0.01
+fr0 = 4.0
+fr0_stderr = 0.1
+mu_sat = 0.6
+mu_sat_stderr = 0.02
+mu_sat_fixed = false
+chi2_dof = 1.1
+n_points = 20
+covariance = [[1e-4, 0, 0], [0, 1e-2, 0], [0, 0, 4e-4]]
+[friction_wall]
+mu_min = 0.25
+fr0 = 6
+mu_sat = 0.55
+[scaling]
+alpha = 0.25
+a = -40
+b = 140
+[boundary_velocity]
+alpha = 0.2
+basal_slope = 0.9
+basal_intercept = 0.5
+wall_slope = 1.1
+wall_intercept = -0.2
+[slip]
+slope = 9.0
+intercept = -17.0
+[wall_load]
+form = "hydrostatic_power"
+phi = 0.55
+c0 = 1.2
+c1 = 0.05
+p = 1.0
+)";
+} // namespace
+
+TEST_CASE("calibration file: every table read", "[continuum][calibration]") {
+  const Calibration c = read_calibration(write_tmp("full.toml", kFull));
+  CHECK(c.friction_basal.mu_min == 0.2);
+  CHECK(c.friction_basal.fr0 == 4.0);
+  CHECK(c.friction_basal.mu_sat == 0.6);
+  CHECK(c.friction_wall.mu_min == 0.25); // [friction_wall] overrides [friction]
+  CHECK(c.friction_wall.fr0 == 6.0);     // integers accepted
+  CHECK(c.scaling.alpha == 0.25);
+  CHECK(c.basal_velocity.slope == 0.9);
+  CHECK(c.basal_velocity.intercept == 0.5);
+  CHECK(c.wall_velocity.slope == 1.1);
+  CHECK(c.wall_velocity.intercept == -0.2);
+  CHECK(c.wall_load.phi == 0.55);
+  CHECK(c.wall_load.c0 == 1.2);
+  CHECK(c.wall_load.c1 == 0.05);
+  CHECK(c.slip.slope == 9.0);
+  CHECK_FALSE(has_note(c, "wall_load"));
+  CHECK(has_note(c, "rheology")); // the one table this file lacks
+}
+
+TEST_CASE("calibration file: absent tables take the documented default and say so",
+          "[continuum][calibration]") {
+  const Calibration c = read_calibration(write_tmp("min.toml", "format = \"chute-calibration\"\n"
+                                                               "format_version = 1\n"
+                                                               "[friction]\nmu_min = 0.3\n"
+                                                               "fr0 = 5\nmu_sat = 0.7\n"));
+  CHECK(c.friction_basal.mu_min == 0.3);
+  CHECK(c.friction_wall.mu_sat == 0.7);
+  CHECK(c.wall_load.c0 == 1.0);
+  CHECK(c.wall_load.c1 == 0.0);
+  CHECK(c.wall_load.phi == 0.6);
+  CHECK(has_note(c, "wall_load: hydrostatic default"));
+  CHECK(has_note(c, "boundary_velocity: absent"));
+  CHECK(has_note(c, "scaling: absent"));
+  CHECK_FALSE(has_note(c, "friction:"));
+}
+
+TEST_CASE("calibration file: bad input names file, key and range", "[continuum][calibration]") {
+  CHECK_THROWS_WITH(read_calibration("/nonexistent/calib.toml"), Catch::Contains("no such file"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("fmt.toml", "format = \"chute-run\"\nformat_version = 1\n")),
+                    Catch::Contains("chute-calibration"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("ver.toml", "format = \"chute-calibration\"\nformat_version = 2\n")),
+                    Catch::Contains("format_version"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("bad.toml", "format = \"chute-calibration\"\n"
+                                                           "format_version = 1\n[friction]\n"
+                                                           "mu_min = 0.3\nfr0 = -1\nmu_sat = 0.7\n")),
+                    Catch::Contains("[friction] fr0") && Catch::Contains("-1"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("miss.toml", "format = \"chute-calibration\"\n"
+                                                            "format_version = 1\n[friction]\n"
+                                                            "mu_min = 0.3\n")),
+                    Catch::Contains("fr0"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("form.toml", "format = \"chute-calibration\"\n"
+                                                            "format_version = 1\n[wall_load]\n"
+                                                            "form = \"cubic\"\n")),
+                    Catch::Contains("hydrostatic_power"));
+  CHECK_THROWS_AS(read_calibration(write_tmp("toml.toml", "format = = 3\n")), chute::InputError);
+}
+
+TEST_CASE("paper calibration carries the paper's constants and its notes",
+          "[continuum][calibration]") {
+  const Calibration c = load_calibration("paper");
+  CHECK(c.friction_basal.mu_min == 0.22);
+  CHECK(c.friction_basal.fr0 == 5.46);
+  CHECK(c.friction_wall.mu_sat == 0.593);
+  CHECK(c.scaling.a == -48.0);
+  CHECK(c.scaling.b == 147.0);
+  CHECK(c.basal_velocity.alpha == 0.2);
+  CHECK(has_note(c, "wall_load: hydrostatic default"));
+}

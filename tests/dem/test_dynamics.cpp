@@ -1,0 +1,199 @@
+// Whole-engine dynamics against closed forms and invariants.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "chute/dem/units.hpp"
+#include "test_helpers.hpp"
+
+using namespace chute;
+using test::operator+;
+
+namespace {
+dem::Simulation make(const dem::Scene& s, dem::Particles p) {
+  return dem::Simulation(s, dem::derive_contacts(s), std::move(p));
+}
+double total_energy(const dem::Simulation& sim, double elastic) {
+  return sim.kinetic_translational() + sim.kinetic_rotational() + sim.potential_gravity() + elastic;
+}
+} // namespace
+
+TEST_CASE("free fall is exact (velocity Verlet with constant force)", "[dem][dynamics]") {
+  const auto s = test::scene(test::small_box(6, 0.01, 30));
+  dem::Particles p;
+  p.add(0, {1, 1, 50}, 0.5, 1.0, {0.3, 0.0, 2.0});
+  auto sim = make(s, p);
+  const double t = 2000 * sim.dt();
+  sim.run(2000);
+  const double th = dem::deg_to_rad(30);
+  const auto& q = sim.particles();
+  const double x = q.x[0].x + q.img_x[0] * s.length;
+  CHECK(x == Approx(1 + 0.3 * t + 0.5 * std::sin(th) * t * t).epsilon(1e-12));
+  CHECK(q.x[0].z == Approx(50 + 2.0 * t - 0.5 * std::cos(th) * t * t).epsilon(1e-12));
+  CHECK(q.v[0].z == Approx(2.0 - std::cos(th) * t).epsilon(1e-12));
+}
+
+TEST_CASE("a sphere rolls without slip down a frictional plane: a = (5/7) g sin(theta)",
+          "[dem][dynamics]") {
+  const double th_deg = 15; // needs mu >= (2/7) tan(theta) = 0.077 for rolling; wall mu = 0.593
+  const auto s = test::scene(test::small_box(6, 0.01, th_deg));
+  const double th = dem::deg_to_rad(th_deg);
+  dem::Particles p;
+  const auto d = dem::derive_contacts(s);
+  p.add(0, {1, 3, 0.5 - std::cos(th) / d.wall.kn}, 0.5, 1.0); // resting overlap
+  dem::Simulation sim(s, d, p);
+  sim.run(2000); // let the tangential spring load
+  const double v0 = sim.particles().v[0].x, t0 = sim.time();
+  sim.run(30000);
+  const double a = (sim.particles().v[0].x - v0) / (sim.time() - t0);
+  CHECK(a == Approx(5.0 / 7.0 * std::sin(th)).epsilon(0.01));
+  // Rolling: the contact point does not slide, v_x = R omega_y.
+  CHECK(sim.particles().v[0].x == Approx(0.5 * sim.particles().w[0].y).epsilon(0.01));
+}
+
+TEST_CASE("an elastic frictionless gas conserves energy to 1e-4 over 1e5 steps",
+          "[dem][dynamics][energy]") {
+  const auto s = test::scene(test::small_box(8, 1.0, 0) +
+                             std::vector<std::string>{"grain.restitution=1", "wall.restitution=1",
+                                                      "grain.friction=0", "wall.friction=0",
+                                                      "initial.speed=3"});
+  auto sim = make(s, dem::make_initial_packing(s));
+  REQUIRE(sim.force_loop_name().find("frictionless") != std::string::npos);
+  dem::StepTally t0;
+  sim.step(&t0);
+  const double e0 = total_energy(sim, t0.elastic_energy);
+  double worst = 0;
+  std::size_t contacts = 0;
+  for (int k = 0; k < 100000; ++k) {
+    dem::StepTally t;
+    const bool measure = k % 100 == 0;
+    sim.step(measure ? &t : nullptr);
+    if (measure) {
+      worst = std::max(worst, std::fabs(total_energy(sim, t.elastic_energy) - e0) / std::fabs(e0));
+      contacts += t.pair_contacts + t.wall_contacts;
+    }
+  }
+  INFO("relative energy drift " << worst << ", contacts seen " << contacts);
+  CHECK(contacts > 0);
+  CHECK(worst < 1e-4);
+}
+
+TEST_CASE("with dissipation, the energy ledger balances and converges with dt",
+          "[dem][dynamics][energy]") {
+  // kinetic + elastic + dissipated - work of gravity = const. The dissipated power is sampled
+  // with the half-step velocities the forces see, so the ledger closes to O(dt/t_c): the residual
+  // must be small and fall as the collision is resolved more finely.
+  auto residual = [](int steps_per_collision, const std::vector<std::string>& extra) {
+    const auto s = test::scene(test::small_box(8, 1.5, 20) + extra +
+                               std::vector<std::string>{"initial.speed=2",
+                                                        "contact.steps_per_collision=" +
+                                                            std::to_string(steps_per_collision)});
+    auto sim = make(s, dem::make_initial_packing(s));
+    dem::StepTally t0;
+    sim.step(&t0);
+    const double e0 = total_energy(sim, t0.elastic_energy);
+    double dissipated = 0, worst = 0;
+    const auto steps = static_cast<int>(2.0 / sim.dt());
+    for (int k = 0; k < steps; ++k) {
+      dem::StepTally t;
+      sim.step(&t);
+      dissipated += t.dissipated;
+      worst = std::max(worst, std::fabs(total_energy(sim, t.elastic_energy) + dissipated - e0));
+    }
+    return std::make_pair(worst, dissipated);
+  };
+  for (auto extra : {std::vector<std::string>{"grain.friction=0", "wall.friction=0"},
+                     std::vector<std::string>{}}) {
+    const auto [r50, d50] = residual(50, extra);
+    const auto [r200, d200] = residual(200, extra);
+    INFO("friction " << extra.empty() << ": residual/dissipated " << r50 / d50 << " at t_c/50, "
+                     << r200 / d200 << " at t_c/200");
+    CHECK(d50 > 10.0);
+    CHECK(r50 < 0.02 * d50);
+    CHECK(r200 < 0.005 * d200);
+    CHECK(r200 / d200 < 0.5 * r50 / d50);
+  }
+}
+
+TEST_CASE("a sliding contact keeps its spring across the periodic seam", "[dem][periodic]") {
+  // Two grains touching side by side, sliding past each other along x while crossing x = L.
+  // The same motion away from the seam must give the same forces: the seam is invisible.
+  auto run = [](double x0) {
+    const auto s = test::scene(test::small_box(6, 0.01, 0) +
+                               std::vector<std::string>{"grain.friction=0.5"});
+    dem::Particles p;
+    p.add(0, {x0, 2.0, 3.0}, 0.5, 1.0, {1.0, 0.05, 0.0});
+    p.add(1, {x0, 2.98, 3.0}, 0.5, 1.0, {0.8, -0.05, 0.0});
+    auto sim = make(s, p);
+    std::vector<double> fx;
+    for (int k = 0; k < 3000; ++k) {
+      sim.step();
+      fx.push_back(sim.particles().f[0].x);
+    }
+    return std::make_pair(fx, sim.neighbour_list().rebuild_count);
+  };
+  const auto [seam, rebuilds] = run(5.9);
+  const auto [away, rebuilds_away] = run(2.9);
+  REQUIRE(rebuilds > 1);
+  double worst = 0, biggest = 0;
+  for (std::size_t k = 0; k < seam.size(); ++k) {
+    worst = std::max(worst, std::fabs(seam[k] - away[k]));
+    biggest = std::max(biggest, std::fabs(away[k]));
+  }
+  INFO("largest |F_x| " << biggest << ", largest seam difference " << worst);
+  CHECK(biggest > 1e-3); // the tangential spring was loaded
+  CHECK(worst < 1e-9);
+}
+
+TEST_CASE("rebuilding the list every step or every 20 steps gives the same trajectory",
+          "[dem][periodic]") {
+  const auto s = test::scene(test::small_box(6, 2.0, 25) + std::vector<std::string>{"initial.speed=2"});
+  auto a = make(s, dem::make_initial_packing(s));
+  auto b = make(s, dem::make_initial_packing(s));
+  a.set_forced_rebuild_interval(1);
+  b.set_forced_rebuild_interval(20);
+  a.run(1000);
+  b.run(1000);
+  double worst = 0;
+  const auto &pa = a.particles(), &pb = b.particles();
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    const double xa = pa.x[i].x + pa.img_x[i] * s.length, xb = pb.x[i].x + pb.img_x[i] * s.length;
+    const double ya = pa.x[i].y + pa.img_y[i] * s.width, yb = pb.x[i].y + pb.img_y[i] * s.width;
+    worst = std::max({worst, std::fabs(xa - xb), std::fabs(ya - yb), std::fabs(pa.x[i].z - pb.x[i].z),
+                      norm(pa.v[i] - pb.v[i]), norm(pa.w[i] - pb.w[i])});
+  }
+  CHECK(worst < 1e-10);
+}
+
+TEST_CASE("same seed, same serial result, bit for bit; two scenes in one process agree",
+          "[dem][determinism]") {
+  const auto s = test::scene(test::small_box(6, 2.0, 25));
+  auto a = make(s, dem::make_initial_packing(s));
+  a.run(500);
+  auto b = make(s, dem::make_initial_packing(s));
+  b.run(500);
+  for (std::size_t i = 0; i < a.particles().size(); ++i) {
+    CHECK(a.particles().x[i].x == b.particles().x[i].x);
+    CHECK(a.particles().v[i].z == b.particles().v[i].z);
+    CHECK(a.particles().w[i].y == b.particles().w[i].y);
+  }
+  const auto s2 = test::scene(test::small_box(6, 2.0, 25) + std::vector<std::string>{"run.seed=2"});
+  CHECK(dem::make_initial_packing(s2).x[0].x != dem::make_initial_packing(s).x[0].x);
+}
+
+TEST_CASE("specialised force loops give the same physics as the general one", "[dem][variants]") {
+  // Frictionless: the no-history variant vs the full frictional loop with mu = 0.
+  const std::vector<std::string> frictionless{"grain.friction=0", "wall.friction=0", "initial.speed=2"};
+  const auto s1 = test::scene(test::small_box(6, 2.0, 20) + frictionless);
+  const auto s2 = test::scene(test::small_box(6, 2.0, 20) + frictionless +
+                              std::vector<std::string>{"contact.force_loop=\"general\""});
+  auto a = make(s1, dem::make_initial_packing(s1));
+  auto b = make(s2, dem::make_initial_packing(s2));
+  REQUIRE(a.force_loop_name() != b.force_loop_name());
+  a.run(2000);
+  b.run(2000);
+  for (std::size_t i = 0; i < a.particles().size(); ++i) {
+    CHECK(a.particles().x[i].x == b.particles().x[i].x);
+    CHECK(a.particles().x[i].z == b.particles().x[i].z);
+    CHECK(a.particles().v[i].y == b.particles().v[i].y);
+  }
+}

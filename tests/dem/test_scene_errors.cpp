@@ -1,0 +1,146 @@
+// Bad scenes are refused before anything runs, with the key, the value and the allowed range.
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "chute/common/error.hpp"
+#include "chute/dem/contact/coefficients.hpp"
+#include "chute/dem/scene.hpp"
+
+using namespace chute;
+using Catch::Matchers::Contains;
+
+namespace {
+std::string error_of(const std::vector<std::string>& sets) {
+  try {
+    auto s = dem::default_scene(sets);
+    dem::derive_contacts(s);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+} // namespace
+
+TEST_CASE("the default scene is the paper's and records every key", "[dem][scene]") {
+  const auto s = dem::default_scene();
+  CHECK(s.length == 20);
+  CHECK(s.width == 68);
+  CHECK(s.holdup == 6);
+  CHECK(s.angle_deg() == Approx(27));
+  CHECK(s.grain.restitution == 0.972);
+  CHECK(s.wall.friction == 0.593);
+  CHECK(s.grain_count() == 15584); // 6 H L W / pi
+  CHECK_THAT(s.toml_text, Contains("steps_per_collision") && Contains("max_overlap"));
+  // The recorded text is itself a valid scene that reproduces the same scene.
+  const auto again = dem::parse_scene(s.toml_text, "recorded");
+  CHECK(again.toml_text == s.toml_text);
+}
+
+TEST_CASE("unknown keys are refused, naming the key and the known ones", "[dem][scene]") {
+  CHECK_THAT(error_of({"grain.restitutoin=0.9"}), Contains("grain.restitutoin") && Contains("grain.restitution"));
+}
+
+TEST_CASE("unknown keys in a file are refused", "[dem][scene]") {
+  CHECK_THROWS_WITH(dem::parse_scene("[geometry]\nlenght = 3\n", "f.toml"),
+                    Contains("unknown key 'geometry.lenght'"));
+  CHECK_THROWS_WITH(dem::parse_scene("[lid]\nheight = 3\n", "f.toml"), Contains("unknown section [lid]"));
+}
+
+TEST_CASE("wrong types are refused", "[dem][scene]") {
+  CHECK_THAT(error_of({"geometry.length=\"long\""}), Contains("geometry.length") && Contains("wrong type"));
+  CHECK_THAT(error_of({"run.seed=1.5"}), Contains("run.seed") && Contains("integer"));
+  CHECK_THAT(error_of({"contact.calibrate_discrete=3"}), Contains("true or false"));
+}
+
+TEST_CASE("values out of range are refused with the allowed range", "[dem][scene]") {
+  CHECK_THAT(error_of({"grain.restitution=0"}), Contains("grain.restitution = 0") && Contains("(0, 1]"));
+  CHECK_THAT(error_of({"wall.restitution=1.5"}), Contains("wall.restitution = 1.5") && Contains("(0, 1]"));
+  CHECK_THAT(error_of({"grain.friction=-0.1"}), Contains("grain.friction = -0.1") && Contains("[0, 100]"));
+  CHECK_THAT(error_of({"geometry.angle_deg=90"}), Contains("geometry.angle_deg = 90") && Contains("(-90, 90)"));
+  CHECK_THAT(error_of({"geometry.angle_deg=-95"}), Contains("(-90, 90)"));
+  CHECK_THAT(error_of({"geometry.holdup=nan"}), Contains("geometry.holdup = nan"));
+  CHECK_THAT(error_of({"geometry.width=\"closed\""}), Contains("\"periodic\""));
+  CHECK_THAT(error_of({"output.diagnostics=[\"fields\", \"magic\"]"}), Contains("\"magic\""));
+}
+
+TEST_CASE("a time step above the stability limit is refused", "[dem][scene]") {
+  CHECK_THAT(error_of({"contact.dt=0.01"}), Contains("contact.dt = 0.01") && Contains("t_c,min/5"));
+  CHECK_THAT(error_of({"contact.steps_per_collision=2"}), Contains("contact.steps_per_collision = 2"));
+  CHECK(error_of({"contact.dt=1e-4"}).empty());
+}
+
+TEST_CASE("over-damped expert constants are refused", "[dem][scene]") {
+  CHECK_THAT(error_of({"grain.gamma_n=1e6"}), Contains("grain.gamma_n") && Contains("underdamped"));
+}
+
+TEST_CASE("syntax errors name the file, line and column", "[dem][scene]") {
+  CHECK_THROWS_WITH(dem::parse_scene("[geometry]\nlength = = 3\n", "bad.toml"),
+                    Contains("bad.toml:2"));
+}
+
+TEST_CASE("expert keys set the LAMMPS-convention constants directly", "[dem][scene]") {
+  const auto d = dem::derive_contacts(dem::default_scene(
+      {"grain.kt_over_kn=0.2857142857", "grain.gamma_n=50", "grain.gamma_t=0", "wall.gamma_n=40"}));
+  CHECK(d.grain.kt == Approx(2e5 * 0.2857142857));
+  CHECK(d.grain.gamma_n == 50);
+  CHECK(d.grain.normal_source == "expert gamma_n");
+  CHECK(d.grain.tangential_source == "expert kt_over_kn");
+  CHECK(d.wall.gamma_n == 40);
+  CHECK(d.wall.tangential_source == "beta_0+discrete");
+}
+
+TEST_CASE("a seeded mutation fuzzer over scene files finds no crash or unhandled exception",
+          "[dem][scene][fuzz]") {
+  const std::string base = dem::default_scene_text();
+  std::mt19937_64 rng(2026);
+  auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
+  const std::vector<std::string> junk = {
+      "nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "-1", "0", "\"text\"", "[1, 2]",
+      "{a = 1}", "true", "9223372036854775807", "-9223372036854775808", "1979-05-27",
+      "[geometry]", "\"periodic\"", "= =", "\x01\xff\xfe", "'''", "[[x]]", "\\u0000"};
+  const std::vector<std::string> keys = {"geometry.length", "geometry.width", "geometry.holdup",
+      "geometry.angle_deg", "grain.restitution", "grain.friction", "wall.restitution",
+      "contact.stiffness", "contact.steps_per_collision", "contact.dt", "run.seed",
+      "run.duration", "output.diagnostics", "bogus.key", "grain.bogus", "contact.skin"};
+  int accepted = 0, refused = 0;
+  for (int k = 0; k < 10000; ++k) {
+    std::string text = base;
+    std::vector<std::string> sets;
+    const int kind = static_cast<int>(pick(6));
+    if (kind == 0) text = text.substr(0, pick(text.size() + 1)); // truncation
+    if (kind == 1) // binary junk spliced in
+      for (int b = 0; b < 1 + static_cast<int>(pick(8)); ++b)
+        text.insert(pick(text.size() + 1), 1, static_cast<char>(pick(256)));
+    if (kind == 2) { // a value replaced by junk in place
+      const auto eq = text.find('=', pick(text.size()));
+      if (eq != std::string::npos) {
+        const auto end = text.find('\n', eq);
+        text.replace(eq + 1, end == std::string::npos ? std::string::npos : end - eq - 1,
+                     " " + junk[pick(junk.size())]);
+      }
+    }
+    if (kind == 3) sets.push_back(keys[pick(keys.size())] + "=" + junk[pick(junk.size())]);
+    if (kind == 4) text.erase(pick(text.size()), pick(40)); // a deletion
+    if (kind == 5) text += "\n" + junk[pick(junk.size())] + " = " + junk[pick(junk.size())] + "\n";
+    if (std::getenv("CHUTE_FUZZ_DUMP")) { // reproduce a finding: the mutant that crashed
+      std::FILE* f = std::fopen(std::getenv("CHUTE_FUZZ_DUMP"), "wb");
+      std::fwrite(text.data(), 1, text.size(), f);
+      for (auto& x : sets) std::fprintf(f, "\n#SET %s", x.c_str());
+      std::fclose(f);
+    }
+    try {
+      auto s = dem::parse_scene(text, "mutant", sets);
+      ++accepted;
+      if (k % 50 == 0) dem::derive_contacts(s); // the derived constants survive too
+    } catch (const InputError&) {
+      ++refused;
+    }
+    // Anything else (std::exception or a crash) fails the test by escaping.
+  }
+  INFO("accepted " << accepted << ", refused " << refused);
+  CHECK(accepted + refused == 10000);
+  CHECK(refused > 1000);
+  CHECK(accepted > 100);
+}
