@@ -322,7 +322,8 @@ std::string calibration_toml(const Closures& c, const Provenance& prov) {
   }
   if (!vb) omitted(os, "boundary_velocity (basal relation)", c.boundary_basal);
   if (!vw) omitted(os, "boundary_velocity (wall relation)", c.boundary_wall);
-  if (vb != vw) os << "# [boundary_velocity] omitted: it needs both the basal and the wall relation\n";
+  if (vb != vw)
+    os << "# [boundary_velocity] omitted: it needs both the basal and the wall relation\n";
 
   if (c.slip && c.slip->ok()) {
     os << "\n[slip]  # Fr_b = slope g_b/sqrt(T_b) + intercept\n";

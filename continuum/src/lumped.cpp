@@ -251,7 +251,26 @@ LumpedIntegration integrate_lumped(const LumpedModel& model, const LumpedOptions
                  std::to_string(steps) + ")");
 }
 
+Prediction mirror_negative_angle(Prediction p, const Scene& scene) {
+  // theta < 0 is the same chute tilted the other way: the flow runs towards -x. The closures
+  // are written for V >= 0, so the model solves |theta| and flips the velocities (not mu, lambda).
+  p.scene = scene;
+  for (double* v : {&p.V_L, &p.V_b, &p.V_w, &p.Fr_b, &p.Fr_w, &p.V_L_cvode, &p.V_L_kinsol})
+    if (*v != 0.0) *v = -*v;
+  for (auto& u : p.vx_y) u = -u;
+  p.balance_residual = -p.balance_residual;
+  if (std::isfinite(p.limiting_angle)) p.limiting_angle = -p.limiting_angle;
+  p.notes.emplace_back("theta < 0: solved at |theta| by symmetry; the flow runs towards -x");
+  return p;
+}
+
 Prediction predict_lumped(const Calibration& calib, const Scene& scene, const LumpedOptions& opt) {
+  validate(scene);
+  if (scene.theta < 0.0) {
+    Scene mirrored = scene;
+    mirrored.theta = -scene.theta;
+    return mirror_negative_angle(predict_lumped(calib, mirrored, opt), scene);
+  }
   const LumpedModel model(calib, scene);
   Prediction p;
   p.model = "lumped";

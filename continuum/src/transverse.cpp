@@ -223,6 +223,12 @@ long TransverseIntegrator::steps() const {
 
 Prediction predict_transverse(const Calibration& calib, const Scene& scene,
                               const TransverseOptions& opt, const LumpedOptions& lumped_opt) {
+  validate(scene);
+  if (scene.theta < 0.0) {
+    Scene mirrored = scene;
+    mirrored.theta = -scene.theta;
+    return mirror_negative_angle(predict_transverse(calib, mirrored, opt, lumped_opt), scene);
+  }
   const TransverseModel model(calib, scene, opt.cells, opt.friction_reg);
   Prediction p;
   p.model = "transverse";

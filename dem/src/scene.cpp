@@ -8,6 +8,12 @@
 #include <limits>
 #include <map>
 #include <sstream>
+// toml++ 3.3 asserts (debug builds only) on some malformed keys that its parser then reports as
+// a parse error anyway; our mutation fuzzer found one ('*' as a key start). The error path is
+// what we want in every build type, so the assertion is disabled here.
+#ifndef TOML_ASSERT
+#define TOML_ASSERT(expr) static_cast<void>(0)
+#endif
 #include <toml++/toml.h>
 
 #include "chute/common/error.hpp"

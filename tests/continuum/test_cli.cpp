@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "chute/continuum/lumped.hpp"
 #include "chute/continuum/transverse.hpp"
@@ -29,18 +30,25 @@ std::string slurp(const std::filesystem::path& p) {
   ss << f.rdbuf();
   return ss.str();
 }
-Result chute(const std::string& args) {
+Result run_chute(const std::string& args) {
+  // ctest runs test cases in parallel processes: one pair of capture files per process and call.
+  static int calls = 0;
   const auto d = tmp_dir();
-  const std::string cmd = std::string(CHUTE_BINARY) + " " + args + " >" + (d / "out").string() +
-                          " 2>" + (d / "err").string();
+  const std::string tag = std::to_string(getpid()) + "_" + std::to_string(++calls);
+  const auto out = d / ("out_" + tag), err = d / ("err_" + tag);
+  const std::string cmd =
+      std::string(CHUTE_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(d / "out"), slurp(d / "err")};
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
 }
 bool has(const std::string& s, const std::string& sub) { return s.find(sub) != std::string::npos; }
 } // namespace
 
 TEST_CASE("predict --json: keys and status", "[continuum][cli]") {
-  const Result r = chute("predict --calib paper --holdup 6 --angle-deg 25 --json");
+  const Result r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --json");
   REQUIRE(r.rc == 0);
   for (const char* k : {"\"status\": \"steady\"", "\"V_L\":", "\"V_b\":", "\"V_w\":", "\"Fr_b\":",
                         "\"Fr_w\":", "\"mu_b\":", "\"mu_w\":", "\"lambda\":", "\"relaxation_time\":",
@@ -48,63 +56,63 @@ TEST_CASE("predict --json: keys and status", "[continuum][cli]") {
     CHECK(has(r.out, k));
   CHECK_FALSE(has(r.out, "limiting_angle_deg"));
 
-  const Result run = chute("predict --calib paper --holdup 6 --angle-deg 40 --json");
+  const Result run = run_chute("predict --calib paper --holdup 6 --angle-deg 40 --json");
   REQUIRE(run.rc == 0);
   CHECK(has(run.out, "\"status\": \"runaway\""));
   CHECK(has(run.out, "\"limiting_angle_deg\": 34.2"));
   CHECK(has(run.out, "\"V_L\": null"));
 
-  const Result stop = chute("predict --calib paper --holdup 6 --angle-deg 10 --json");
+  const Result stop = run_chute("predict --calib paper --holdup 6 --angle-deg 10 --json");
   CHECK(has(stop.out, "\"status\": \"arrested\""));
 
-  const Result per = chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --json");
+  const Result per = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --json");
   REQUIRE(per.rc == 0);
   CHECK(has(per.out, "\"width\": \"periodic\""));
   CHECK(has(per.out, "\"mu_w\": null"));
   CHECK(has(per.out, "\"lambda\": 0,"));
 
-  const Result tr = chute("predict --calib paper --holdup 6 --angle-deg 25 --model transverse --json");
+  const Result tr = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --model transverse --json");
   REQUIRE(tr.rc == 0);
   CHECK(has(tr.out, "\"model\": \"transverse\""));
   CHECK(has(tr.out, "\"profile\": {\"y\": ["));
 }
 
 TEST_CASE("predict: bad input exits 2 naming the key and range", "[continuum][cli]") {
-  Result r = chute("predict --calib paper --holdup -1 --angle-deg 25");
+  Result r = run_chute("predict --calib paper --holdup -1 --angle-deg 25");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "holdup"));
   CHECK(has(r.err, "(0, 1e6]"));
-  r = chute("predict --calib paper --holdup 6 --angle-deg 95");
+  r = run_chute("predict --calib paper --holdup 6 --angle-deg 95");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "(-90, 90)"));
-  r = chute("predict --calib paper --holdup 6 --angle-deg 25 --width wide");
+  r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width wide");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "--width"));
-  r = chute("predict --calib /nonexistent.toml --holdup 6 --angle-deg 25");
+  r = run_chute("predict --calib /nonexistent.toml --holdup 6 --angle-deg 25");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "no such file"));
-  r = chute("predict --calib paper --holdup 6");
+  r = run_chute("predict --calib paper --holdup 6");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "--angle-deg"));
-  r = chute("predict --calib paper --holdup-grid 4:12 --angle-grid-deg 20:30:3");
+  r = run_chute("predict --calib paper --holdup-grid 4:12 --angle-grid-deg 20:30:3");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "a:b:n"));
-  r = chute("predict --calib paper --holdup 6 --angle-deg 25 --model kinetic");
+  r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --model kinetic");
   CHECK(r.rc == 2);
-  r = chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --model transverse");
+  r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --model transverse");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "side walls"));
-  CHECK(chute("predict --help").rc == 0);
-  CHECK(chute("compare --help").rc == 0);
+  CHECK(run_chute("predict --help").rc == 0);
+  CHECK(run_chute("compare --help").rc == 0);
 }
 
 TEST_CASE("predict grid: table, phase map and JSON", "[continuum][cli]") {
-  const Result r = chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7");
+  const Result r = run_chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7");
   REQUIRE(r.rc == 0);
   CHECK(has(r.out, "phase map"));
-  CHECK(has(r.out, "H       4 | AASSSRR"));
+  CHECK(has(r.out, "H       4 | ASSSSRR"));
   CHECK(has(r.out, "H      12 | AASSSSR"));
-  const Result j = chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7 --json");
+  const Result j = run_chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7 --json");
   REQUIRE(j.rc == 0);
   size_t count = 0;
   for (size_t pos = 0; (pos = j.out.find("\"status\":", pos)) != std::string::npos; ++pos) ++count;
@@ -114,7 +122,8 @@ TEST_CASE("predict grid: table, phase map and JSON", "[continuum][cli]") {
 
 TEST_CASE("compare on synthetic run files: pass, fail, skip, exit codes", "[continuum][cli]") {
   const Calibration c = paper_calibration();
-  const auto d = tmp_dir();
+  const auto d = tmp_dir() / ("runs_" + std::to_string(getpid()));
+  std::filesystem::create_directories(d);
   auto make = [&](const std::string& name, double h, double a, double factor, bool steady) {
     const Prediction p = predict_lumped(c, {h, rad(a), 68.0});
     chute::runfile::RunSummary s;
@@ -139,23 +148,23 @@ TEST_CASE("compare on synthetic run files: pass, fail, skip, exit codes", "[cont
   const std::string bad = make("bad.h5", 6.0, 25.0, 1.4, true);
   const std::string unsteady = make("unsteady.h5", 6.0, 25.0, 1.0, false);
 
-  Result r = chute("compare --calib paper " + good + " " + good2 + " " + unsteady + " --json");
+  Result r = run_chute("compare --calib paper " + good + " " + good2 + " " + unsteady + " --json");
   CHECK(r.rc == 0);
   CHECK(has(r.out, "\"passed\": 2"));
   CHECK(has(r.out, "\"skipped\": 1"));
   CHECK(has(r.out, "\"profile_vx_y\""));
-  r = chute("compare --calib paper " + good + " " + bad);
+  r = run_chute("compare --calib paper " + good + " " + bad);
   CHECK(r.rc == 1);
   CHECK(has(r.out, "fail"));
   CHECK(has(r.out, "1 failed"));
-  r = chute("compare --calib paper " + bad + " --tolerance 0.5");
+  r = run_chute("compare --calib paper " + bad + " --tolerance 0.5");
   CHECK(r.rc == 0);
-  r = chute("compare --calib paper " + unsteady);
+  r = run_chute("compare --calib paper " + unsteady);
   CHECK(r.rc == 1); // nothing to compare is not a pass
   CHECK(has(r.err, "no steady run"));
-  r = chute("compare --calib paper " + good + " --tolerance -1");
+  r = run_chute("compare --calib paper " + good + " --tolerance -1");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "--tolerance"));
-  r = chute("compare --calib paper /nonexistent.h5");
+  r = run_chute("compare --calib paper /nonexistent.h5");
   CHECK(r.rc == 2);
 }

@@ -108,7 +108,14 @@ TEST_CASE("hard cases end with the right status and no NaN", "[continuum][lumped
     const Prediction q = predict_lumped(c, {h, rad(12.0), w}, o);
     CHECK(q.status == Status::arrested);
     CHECK(q.t_end > 0.0); // CVODE's root V = 0 stopped it
-    CHECK(predict_lumped(c, {h, rad(-30.0), w}).status == Status::arrested);
+    CHECK(predict_lumped(c, {h, rad(-12.0), w}).status == Status::arrested);
+  }
+  SECTION("negative angles: the same flow towards -x") {
+    const Prediction down = predict_lumped(c, {h, rad(-25.0), w});
+    const Prediction up = predict_lumped(c, {h, rad(25.0), w});
+    REQUIRE(down.status == Status::steady);
+    CHECK_THAT(down.V_L, WithinRel(-up.V_L, 1e-12));
+    CHECK_THAT(down.mu_b, WithinRel(up.mu_b, 1e-12));
   }
   SECTION("very small and very large H") {
     const Prediction small = predict_lumped(c, {1e-3, rad(25.0), w});

@@ -159,7 +159,10 @@ TEST_CASE("transverse hard cases: arrest, runaway, 60 deg, small and large H",
           "[continuum][transverse][hard]") {
   const Calibration c = paper_calibration();
   CHECK(predict_transverse(c, {6.0, rad(10.0), 68.0}).status == Status::arrested);
-  CHECK(predict_transverse(c, {6.0, rad(-20.0), 68.0}).status == Status::arrested);
+  CHECK(predict_transverse(c, {6.0, rad(-10.0), 68.0}).status == Status::arrested);
+  const Prediction back = predict_transverse(c, {6.0, rad(-20.0), 68.0});
+  CHECK(back.status == Status::steady);
+  CHECK(back.V_L < 0.0);
   const Prediction run = predict_transverse(c, {6.0, rad(40.0), 68.0});
   CHECK(run.status == Status::runaway);
   CHECK(std::isfinite(run.limiting_angle));

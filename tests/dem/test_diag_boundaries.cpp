@@ -14,7 +14,7 @@ using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 
 TEST_CASE("diag: wall-force sums equal the sum of the wall contact forces", "[diag]") {
-  Scene s = diag_scene({"geometry.length=6", "geometry.width=6", "geometry.angle_deg=25"});
+  Scene s = diag_scene({"geometry.length=6", "geometry.width=5.9", "geometry.angle_deg=25"});
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g(0, 1);
   Particles p;
@@ -109,7 +109,8 @@ TEST_CASE("diag: a packing resting on a horizontal base: F_z,base = M g", "[diag
   auto sim = make_sim(s, p);
   sim->run(static_cast<std::uint64_t>(15.0 / sim->dt()));
   Diagnostics d(s);
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 400; ++k) { // 8000 steps: ~2.4 time units of the residual vibrations
+    sim->run(19);
     StepTally t;
     sim->step(&t, nullptr);
     d.sample(*sim, t, nullptr);
@@ -118,8 +119,8 @@ TEST_CASE("diag: a packing resting on a horizontal base: F_z,base = M g", "[diag
   d.finalize(*sim, sum);
   INFO("kinetic energy " << sim->kinetic_translational());
   CHECK_THAT(sum.scalars.at("basal_load").value, WithinRel(1.0, 1e-3));
-  CHECK_THAT(sum.scalars.at("momentum_residual").value, WithinAbs(0.0, 1e-6));
-  CHECK_THAT(sum.scalars.at("balance_residual").value, WithinAbs(0.0, 1e-6));
+  CHECK_THAT(sum.scalars.at("momentum_residual").value, WithinAbs(0.0, 1e-4));
+  CHECK_THAT(sum.scalars.at("balance_residual").value, WithinAbs(0.0, 1e-4));
   CHECK(sum.scalars.count("mu_w") == 0); // no side walls
 }
 

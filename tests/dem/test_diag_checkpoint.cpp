@@ -23,7 +23,7 @@ std::unique_ptr<Simulation> small_chute(const Scene& s) {
   for (int k = 0; k < 4; ++k)
     for (int j = 0; j < 9; ++j)
       for (int i = 0; i < 5; ++i)
-        p.add(id++, {0.55 + 1.1 * i + u(rng), 0.6 + 1.1 * j + u(rng), 0.6 + 1.1 * k}, 0.5, 1.0,
+        p.add(id++, {0.55 + 1.1 * i + u(rng), 0.6 + 1.1 * j + u(rng), 0.495 + 1.1 * k}, 0.5, 1.0,
               {2.0 + 0.5 * k, 0.3 * std::sin(j), 0.0});
   return make_sim(s, std::move(p));
 }

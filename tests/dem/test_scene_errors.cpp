@@ -132,8 +132,8 @@ TEST_CASE("a seeded mutation fuzzer over scene files finds no crash or unhandled
     }
     try {
       auto s = dem::parse_scene(text, "mutant", sets);
-      ++accepted;
       if (k % 50 == 0) dem::derive_contacts(s); // the derived constants survive too
+      ++accepted;
     } catch (const InputError&) {
       ++refused;
     }

@@ -80,8 +80,11 @@ struct LumpedIntegration {
 LumpedIntegration integrate_lumped(const LumpedModel& model, const LumpedOptions& opt);
 
 /// The full lumped prediction: scan, KINSOL, CVODE, cross-check, closures at the root,
-/// relaxation time, limiting angle when runaway.
+/// relaxation time, limiting angle when runaway. theta < 0 is solved at |theta| and mirrored
+/// (velocities negative: the flow runs towards -x).
 Prediction predict_lumped(const Calibration& calib, const Scene& scene,
                           const LumpedOptions& opt = {});
+/// The mirror step of a theta < 0 prediction made at |theta| (shared with the transverse model).
+Prediction mirror_negative_angle(Prediction p, const Scene& scene);
 
 } // namespace chute::continuum
