@@ -3,7 +3,6 @@
 # test_continuum links the run-file library (chute_continuum itself uses only RunSummary's
 # inline parts and does not link HDF5).
 if(TARGET test_continuum)
-  target_link_libraries(test_continuum PRIVATE chute_runfile)
 endif()
 
 # notebooks/model_vs_dem.ipynb executed on synthetic inputs: model lines from

@@ -82,7 +82,8 @@ void add_predict(CLI::App& app) {
   auto* c = app.add_subcommand(
       "predict", "Predict the steady flow (V_L, V_b, V_w, Fr, mu, lambda) or its absence "
                  "(runaway, arrested) with the reduced model");
-  c->add_option("--calib", o->calib, "calibration file (TOML) or 'paper' for the paper's constants");
+  c->add_option("--calib", o->calib,
+                "calibration file (TOML) or 'paper' for the paper's constants");
   c->add_option("--holdup", o->holdup, "particle holdup H [D], > 0");
   c->add_option("--angle-deg", o->angle_deg, "inclination theta [deg], in (-90, 90)");
   c->add_option("--width", o->width, "gap between the side walls W [D] or 'periodic' (default 68)");
@@ -91,9 +92,12 @@ void add_predict(CLI::App& app) {
   c->add_option("--holdup-grid", o->holdup_grid, "grid form: holdups a:b:n");
   c->add_option("--angle-grid-deg", o->angle_grid, "grid form: angles a:b:n [deg]");
   c->add_option("--cells", o->cells, "transverse model: cells across the width (default 64)");
-  c->add_option("--rtol", o->rtol, "CVODE relative tolerance (default 1e-9 lumped, 1e-6 transverse)");
-  c->add_option("--atol", o->atol, "CVODE absolute tolerance (default 1e-11 lumped, 1e-9 transverse)");
-  c->add_option("--start-velocity", o->start_velocity, "lumped: initial V_L (default 0: from rest)");
+  c->add_option("--rtol", o->rtol,
+                "CVODE relative tolerance (default 1e-9 lumped, 1e-6 transverse)");
+  c->add_option("--atol", o->atol,
+                "CVODE absolute tolerance (default 1e-11 lumped, 1e-9 transverse)");
+  c->add_option("--start-velocity", o->start_velocity,
+                "lumped: initial V_L (default 0: from rest)");
   c->add_flag("--from-rest", o->from_rest, "transverse: start from rest, not the lumped state");
   c->add_flag("--json", o->json, "print JSON");
   c->add_flag("--bench", o->bench, "accuracy-vs-cost benchmark tables")->group(""); // hidden
@@ -102,21 +106,22 @@ void add_predict(CLI::App& app) {
       cm::run_benchmarks(std::cout, cm::load_calibration(o->calib.empty() ? "paper" : o->calib));
       return;
     }
-    if (o->calib.empty())
-      throw InputError("--calib is required (a calibration file, or 'paper')");
+    if (o->calib.empty()) throw InputError("--calib is required (a calibration file, or 'paper')");
     const cm::Calibration calib = cm::load_calibration(o->calib);
     const double width = parse_width(o->width);
     cm::LumpedOptions lo;
     cm::TransverseOptions to;
     if (!std::isnan(o->rtol) || !std::isnan(o->atol)) {
-      const double rtol = std::isnan(o->rtol) ? (o->model == "lumped" ? lo.rtol : to.rtol) : o->rtol;
+      const double rtol =
+          std::isnan(o->rtol) ? (o->model == "lumped" ? lo.rtol : to.rtol) : o->rtol;
       const double atol = std::isnan(o->atol) ? rtol * 1e-3 : o->atol;
       check_tolerances(rtol, atol);
       lo.rtol = to.rtol = rtol;
       lo.atol = to.atol = atol;
     }
     if (!(o->start_velocity >= 0 && std::isfinite(o->start_velocity)))
-      throw InputError(out_of_range_message("--start-velocity", num(o->start_velocity), "[0, inf)"));
+      throw InputError(
+          out_of_range_message("--start-velocity", num(o->start_velocity), "[0, inf)"));
     lo.start_velocity = o->start_velocity;
     if (!(o->cells >= 2 && o->cells <= 100000))
       throw InputError(out_of_range_message("--cells", std::to_string(o->cells), "[2, 100000]"));
@@ -137,7 +142,8 @@ void add_predict(CLI::App& app) {
       req.lumped = lo;
       req.transverse = to;
       for (double h : req.holdups)
-        if (!(h > 0.0)) throw InputError(out_of_range_message("--holdup-grid value", num(h), "(0, 1e6]"));
+        if (!(h > 0.0))
+          throw InputError(out_of_range_message("--holdup-grid value", num(h), "(0, 1e6]"));
       for (double a : req.angles_deg)
         if (!(std::abs(a) < 90.0))
           throw InputError(out_of_range_message("--angle-grid-deg value", num(a), "(-90, 90) deg"));
@@ -154,7 +160,8 @@ void add_predict(CLI::App& app) {
       return;
     }
     if (std::isnan(o->holdup)) throw InputError("--holdup is required (or use --holdup-grid)");
-    if (std::isnan(o->angle_deg)) throw InputError("--angle-deg is required (or use --angle-grid-deg)");
+    if (std::isnan(o->angle_deg))
+      throw InputError("--angle-deg is required (or use --angle-grid-deg)");
     if (!(std::abs(o->angle_deg) < 90.0))
       throw InputError(out_of_range_message("--angle-deg", num(o->angle_deg), "(-90, 90) deg"));
     if (!(o->holdup > 0.0))
@@ -199,12 +206,16 @@ void add_compare(CLI::App& app) {
     opt.tolerance = o->tolerance;
     opt.model = o->model;
     std::vector<cm::RunComparison> all;
-    for (const auto& path : o->runs) all.push_back(cm::compare_run(calib, runfile::read_run_summary(path), opt));
+    for (const auto& path : o->runs)
+      all.push_back(cm::compare_run(calib, runfile::read_run_summary(path), opt));
     int passed = 0, failed = 0, skipped = 0;
     for (const auto& r : all) {
-      if (r.outcome == "pass") ++passed;
-      else if (r.outcome == "fail") ++failed;
-      else ++skipped;
+      if (r.outcome == "pass")
+        ++passed;
+      else if (r.outcome == "fail")
+        ++failed;
+      else
+        ++skipped;
     }
     if (o->json) {
       std::cout << "{\n  \"calibration\": " << cm::json_string(calib.source)
@@ -217,26 +228,28 @@ void add_compare(CLI::App& app) {
                   << ", \"reason\": " << cm::json_string(r.reason)
                   << ", \"holdup\": " << cm::json_number(r.holdup)
                   << ", \"angle_deg\": " << cm::json_number(r.angle_deg)
-                  << ", \"model_status\": " << cm::json_string(r.model_status) << ", \"metrics\": {";
+                  << ", \"model_status\": " << cm::json_string(r.model_status)
+                  << ", \"metrics\": {";
         for (size_t k = 0; k < r.metrics.size(); ++k) {
           const auto& m = r.metrics[k];
-          std::cout << (k ? ", " : "") << cm::json_string(m.key) << ": {\"dem\": "
-                    << cm::json_number(m.dem) << ", \"dem_stderr\": " << cm::json_number(m.dem_stderr)
+          std::cout << (k ? ", " : "") << cm::json_string(m.key)
+                    << ": {\"dem\": " << cm::json_number(m.dem)
+                    << ", \"dem_stderr\": " << cm::json_number(m.dem_stderr)
                     << ", \"model\": " << cm::json_number(m.model)
                     << ", \"rel_error\": " << cm::json_number(m.rel_error)
                     << ", \"pass\": " << (m.pass ? "true" : "false") << "}";
         }
         std::cout << "}}" << (i + 1 < all.size() ? ",\n" : "\n");
       }
-      std::cout << "  ],\n  \"summary\": {\"runs\": " << all.size() << ", \"compared\": "
-                << passed + failed << ", \"passed\": " << passed << ", \"failed\": " << failed
-                << ", \"skipped\": " << skipped << "}\n}\n";
+      std::cout << "  ],\n  \"summary\": {\"runs\": " << all.size()
+                << ", \"compared\": " << passed + failed << ", \"passed\": " << passed
+                << ", \"failed\": " << failed << ", \"skipped\": " << skipped << "}\n}\n";
     } else {
       std::cout << "compare: calibration " << calib.source << ", model " << o->model
                 << ", tolerance " << o->tolerance * 100 << " %\n";
       for (const auto& r : all) {
-        std::cout << r.outcome << "  " << r.path << "  (H " << cm::json_number(r.holdup) << ", theta "
-                  << cm::json_number(r.angle_deg) << " deg)";
+        std::cout << r.outcome << "  " << r.path << "  (H " << cm::json_number(r.holdup)
+                  << ", theta " << cm::json_number(r.angle_deg) << " deg)";
         if (!r.reason.empty()) std::cout << ": " << r.reason;
         std::cout << "\n";
         for (const auto& m : r.metrics)
@@ -249,8 +262,9 @@ void add_compare(CLI::App& app) {
                 << passed << " passed, " << failed << " failed, " << skipped << " skipped\n";
     }
     if (failed > 0)
-      throw RunError("compare: " + std::to_string(failed) + " of " + std::to_string(passed + failed) +
-                     " compared runs fail at tolerance " + num(o->tolerance));
+      throw RunError("compare: " + std::to_string(failed) + " of " +
+                     std::to_string(passed + failed) + " compared runs fail at tolerance " +
+                     num(o->tolerance));
     if (passed + failed == 0)
       throw RunError("compare: no steady run to compare among " + std::to_string(all.size()) +
                      " files");

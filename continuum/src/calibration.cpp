@@ -118,7 +118,8 @@ Calibration read_calibration(const std::string& path) {
     c.scaling.a = s.number("a");
     c.scaling.b = s.number("b");
   } else {
-    c.notes.emplace_back("scaling: absent; paper default (alpha 0.2, a -48, b 147), reference only");
+    c.notes.emplace_back(
+        "scaling: absent; paper default (alpha 0.2, a -48, b 147), reference only");
   }
 
   if (const auto* t = table("boundary_velocity")) {

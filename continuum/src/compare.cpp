@@ -15,8 +15,8 @@ double profile_rms_relative(const std::vector<double>& ym, const std::vector<dou
   double num = 0.0, den = 0.0;
   for (size_t k = 0; k < yd.size(); ++k) {
     const double y = std::clamp(yd[k], ym.front(), ym.back());
-    const size_t j = std::min<size_t>(
-        std::upper_bound(ym.begin(), ym.end(), y) - ym.begin(), ym.size() - 1);
+    const size_t j =
+        std::min<size_t>(std::upper_bound(ym.begin(), ym.end(), y) - ym.begin(), ym.size() - 1);
     const size_t i = j - 1;
     const double w = (y - ym[i]) / (ym[j] - ym[i]);
     const double m = (1.0 - w) * vm[i] + w * vm[j];
@@ -84,9 +84,8 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   const auto y = run.profiles.find("y"), vx = run.profiles.find("vx_y");
   if (scene.has_walls() && y != run.profiles.end() && vx != run.profiles.end() &&
       y->second.size() == vx->second.size() && !y->second.empty()) {
-    const Prediction t = p.model == "transverse"
-                             ? p
-                             : predict_transverse(calib, scene, opt.transverse, opt.lumped);
+    const Prediction t =
+        p.model == "transverse" ? p : predict_transverse(calib, scene, opt.transverse, opt.lumped);
     Metric m;
     m.key = "profile_vx_y";
     if (t.status == Status::steady) {

@@ -39,8 +39,9 @@ GridResult predict_grid(const Calibration& calib, const GridRequest& req) {
     bool limit_known = false;
     for (double a : req.angles_deg) {
       const Scene scene{req.holdups[i], rad(a), req.width};
-      Prediction p = req.model == "transverse" ? predict_transverse(calib, scene, req.transverse, lo)
-                                               : predict_lumped(calib, scene, lo);
+      Prediction p = req.model == "transverse"
+                         ? predict_transverse(calib, scene, req.transverse, lo)
+                         : predict_lumped(calib, scene, lo);
       if (p.status == Status::runaway) {
         if (!limit_known) {
           res.limiting_angle[i] = limiting_angle(calib, scene, lo.froude_cap);
@@ -68,9 +69,9 @@ void print_grid_table(std::ostream& os, const GridRequest& req, const GridResult
         std::snprintf(b, sizeof b, "-");
       return std::string(b);
     };
-    std::snprintf(line, sizeof line, "%8.3g %8.3g %9s %10s %10s %8s %8s %8s %9s\n",
-                  p.scene.holdup, deg(p.scene.theta), to_string(p.status), f(p.V_L).c_str(),
-                  f(p.V_b).c_str(), f(p.mu_b).c_str(), f(p.mu_w).c_str(), f(p.lambda).c_str(),
+    std::snprintf(line, sizeof line, "%8.3g %8.3g %9s %10s %10s %8s %8s %8s %9s\n", p.scene.holdup,
+                  deg(p.scene.theta), to_string(p.status), f(p.V_L).c_str(), f(p.V_b).c_str(),
+                  f(p.mu_b).c_str(), f(p.mu_w).c_str(), f(p.lambda).c_str(),
                   f(deg(p.limiting_angle)).c_str());
     os << line;
   }
@@ -95,11 +96,12 @@ void print_phase_map(std::ostream& os, const GridRequest& req, const GridResult&
 
 void write_grid_json(std::ostream& os, const Calibration& calib, const GridRequest& req,
                      const GridResult& res) {
-  os << "{\n  \"model\": " << json_string(req.model) << ",\n  \"calibration\": "
-     << json_string(calib.source) << ",\n  \"width\": "
-     << (std::isfinite(req.width) ? json_number(req.width) : "\"periodic\"")
+  os << "{\n  \"model\": " << json_string(req.model)
+     << ",\n  \"calibration\": " << json_string(calib.source)
+     << ",\n  \"width\": " << (std::isfinite(req.width) ? json_number(req.width) : "\"periodic\"")
      << ",\n  \"holdups\": [";
-  for (size_t i = 0; i < req.holdups.size(); ++i) os << (i ? ", " : "") << json_number(req.holdups[i]);
+  for (size_t i = 0; i < req.holdups.size(); ++i)
+    os << (i ? ", " : "") << json_number(req.holdups[i]);
   os << "],\n  \"angles_deg\": [";
   for (size_t i = 0; i < req.angles_deg.size(); ++i)
     os << (i ? ", " : "") << json_number(req.angles_deg[i]);
@@ -107,7 +109,8 @@ void write_grid_json(std::ostream& os, const Calibration& calib, const GridReque
   for (size_t i = 0; i < res.limiting_angle.size(); ++i)
     os << (i ? ", " : "") << json_number(deg(res.limiting_angle[i]));
   os << "],\n  \"notes\": [";
-  for (size_t i = 0; i < calib.notes.size(); ++i) os << (i ? ", " : "") << json_string(calib.notes[i]);
+  for (size_t i = 0; i < calib.notes.size(); ++i)
+    os << (i ? ", " : "") << json_string(calib.notes[i]);
   os << "],\n  \"points\": [\n";
   for (size_t i = 0; i < res.points.size(); ++i) {
     os << "    ";
@@ -131,7 +134,8 @@ struct Timer {
   }
 };
 
-template <class F> double cpu_per_call(F&& f, double min_seconds = 0.2) {
+template <class F>
+double cpu_per_call(F&& f, double min_seconds = 0.2) {
   long n = 0;
   Timer t;
   do {
@@ -221,8 +225,8 @@ void run_benchmarks(std::ostream& os, const Calibration& calib) {
   g.holdups = parse_range("holdup", "4:12:9");
   g.angles_deg = parse_range("angle", "15:50:36");
   const double t_grid = cpu_per_call([&] { predict_grid(calib, g); }, 0.5);
-  std::snprintf(line, sizeof line, "| 9 x 36 lumped grid (H 4..12, theta 15..50 deg) | %.3e | 1 |\n",
-                t_grid);
+  std::snprintf(line, sizeof line,
+                "| 9 x 36 lumped grid (H 4..12, theta 15..50 deg) | %.3e | 1 |\n", t_grid);
   os << line;
   const double t_tr = cpu_per_call([&] { predict_transverse(calib, scene); }, 0.3);
   std::snprintf(line, sizeof line,

@@ -13,9 +13,12 @@ namespace chute::continuum {
 
 const char* to_string(Status s) noexcept {
   switch (s) {
-  case Status::steady: return "steady";
-  case Status::runaway: return "runaway";
-  case Status::arrested: return "arrested";
+  case Status::steady:
+    return "steady";
+  case Status::runaway:
+    return "runaway";
+  case Status::arrested:
+    return "arrested";
   }
   return "unknown";
 }
@@ -111,10 +114,10 @@ BalanceScan scan_balance(const LumpedModel& m, double froude_cap) noexcept {
   const double s = m.froude_scale();
   double v_prev = 0.0;
   if (m.balance(0.0) <= 0.0) return {Status::arrested, 0.0, 0.0};
-  const int n = static_cast<int>(std::ceil(20.0 * std::log10(froude_cap / 1e-6)));
-  for (int k = 0; k <= n; ++k) {
-    const double v = s * 1e-6 * std::pow(10.0, std::min(k / 20.0, std::log10(froude_cap / 1e-6)));
+  const double step = std::pow(10.0, 1.0 / 20.0), v_cap = s * froude_cap;
+  for (double v = s * 1e-6;; v = std::min(v * step, v_cap)) {
     if (m.balance(v) <= 0.0) return {Status::steady, v_prev, v};
+    if (v >= v_cap) break;
     v_prev = v;
   }
   return {Status::runaway, v_prev, v_prev};
@@ -128,7 +131,7 @@ double limiting_angle(const Calibration& calib, Scene scene, double froude_cap) 
   double lo = 0.0, hi = rad(89.9);
   if (!runaway(hi)) return kNaN;
   if (runaway(lo)) return lo;
-  while (hi - lo > 1e-10) {
+  while (hi - lo > 1e-9) { // rad
     const double mid = 0.5 * (lo + hi);
     (runaway(mid) ? hi : lo) = mid;
   }

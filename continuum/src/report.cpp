@@ -18,10 +18,18 @@ std::string json_string(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     switch (c) {
-    case '"': out += "\\\""; break;
-    case '\\': out += "\\\\"; break;
-    case '\n': out += "\\n"; break;
-    case '\t': out += "\\t"; break;
+    case '"':
+      out += "\\\"";
+      break;
+    case '\\':
+      out += "\\\\";
+      break;
+    case '\n':
+      out += "\\n";
+      break;
+    case '\t':
+      out += "\\t";
+      break;
     default:
       if (static_cast<unsigned char>(c) < 0x20) {
         char buf[8];
@@ -37,7 +45,9 @@ std::string json_string(const std::string& s) {
 
 void write_json(std::ostream& os, const Prediction& p, int indent) {
   const std::string pad(indent + 2, ' '), end(indent, ' ');
-  auto num = [&](const char* k, double v) { os << pad << json_string(k) << ": " << json_number(v) << ",\n"; };
+  auto num = [&](const char* k, double v) {
+    os << pad << json_string(k) << ": " << json_number(v) << ",\n";
+  };
   os << "{\n";
   os << pad << "\"status\": " << json_string(to_string(p.status)) << ",\n";
   os << pad << "\"model\": " << json_string(p.model) << ",\n";

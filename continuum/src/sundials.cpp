@@ -29,8 +29,7 @@ std::string take(char* s) {
 } // namespace
 
 Context::Context() {
-  if (SUNContext_Create(nullptr, &ctx_) != 0 || !ctx_)
-    throw RunError("SUNContext_Create failed");
+  if (SUNContext_Create(nullptr, &ctx_) != 0 || !ctx_) throw RunError("SUNContext_Create failed");
 }
 Context::~Context() {
   if (ctx_) SUNContext_Free(&ctx_);
@@ -63,8 +62,12 @@ LinearSolver make_band_solver(N_Vector y, SUNMatrix a, SUNContext ctx) {
   return s;
 }
 
-std::string cvode_flag_name(int flag) { return take(CVodeGetReturnFlagName(flag)); }
-std::string kinsol_flag_name(int flag) { return take(KINGetReturnFlagName(flag)); }
+std::string cvode_flag_name(int flag) {
+  return take(CVodeGetReturnFlagName(flag));
+}
+std::string kinsol_flag_name(int flag) {
+  return take(KINGetReturnFlagName(flag));
+}
 
 CvodeMem::CvodeMem(SUNContext ctx) : log_(std::make_unique<ErrorLog>()) {
   mem_ = CVodeCreate(CV_BDF, ctx);

@@ -169,8 +169,8 @@ int tr_jac(sunrealtype, N_Vector y, N_Vector, SUNMatrix j, void* data, N_Vector,
 } // namespace
 
 TransverseIntegrator::TransverseIntegrator(const TransverseModel& model,
-                                           const std::vector<double>& u0, double rtol,
-                                           double atol, long max_steps)
+                                           const std::vector<double>& u0, double rtol, double atol,
+                                           long max_steps)
     : impl_(std::make_unique<Impl>()) {
   const long n = model.nodes();
   if (static_cast<long>(u0.size()) != n)

@@ -102,7 +102,16 @@ void add_run(CLI::App& dem) {
 
 void add_keys(CLI::App& dem) {
   auto* c = dem.add_subcommand("keys", "List every scene key with its type, default and range");
-  c->callback([] {
+  auto markdown = std::make_shared<bool>(false);
+  c->add_flag("--markdown", *markdown, "print a Markdown table (the README's)");
+  c->callback([markdown] {
+    if (*markdown) {
+      std::cout << "| key | type | default | allowed | meaning |\n|---|---|---|---|---|\n";
+      for (const auto& k : dem::scene_key_docs())
+        std::cout << "| `" << k.key << "` | " << k.type << " | `" << k.default_value << "` | "
+                  << k.range << " | " << k.doc << " |\n";
+      return;
+    }
     for (const auto& k : dem::scene_key_docs())
       std::cout << std::left << std::setw(34) << k.key << " " << std::setw(10) << k.type << " "
                 << std::setw(14) << k.default_value << " " << k.range << "\n    " << k.doc << "\n";

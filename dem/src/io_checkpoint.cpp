@@ -115,7 +115,8 @@ EngineState load_engine_state(hid_t g) {
   }
   nl.history = get_vec3(lg.id(), "history", M, true);
   nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);
-  for (int w = 0; w < 3; ++w) s.wall_history[w] = get_vec3(g, "wall_history_" + std::to_string(w), N, true);
+  for (int w = 0; w < 3; ++w)
+    s.wall_history[w] = get_vec3(g, "wall_history_" + std::to_string(w), N, true);
   return s;
 }
 

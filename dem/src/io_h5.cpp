@@ -12,13 +12,30 @@ Quiet::Quiet() noexcept {
   H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
-Quiet::~Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+Quiet::~Quiet() {
+  H5Eset_auto2(H5E_DEFAULT, func_, data_);
+}
 
-template <> hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
-template <> hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
-template <> hid_t native_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
-template <> hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
-template <> hid_t native_type<std::uint32_t>() { return H5T_NATIVE_UINT32; }
+template <>
+hid_t native_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
+template <>
+hid_t native_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
+template <>
+hid_t native_type<std::uint64_t>() {
+  return H5T_NATIVE_UINT64;
+}
+template <>
+hid_t native_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
+template <>
+hid_t native_type<std::uint32_t>() {
+  return H5T_NATIVE_UINT32;
+}
 
 Handle create_file(const std::string& path) {
   // Latest-format objects are not needed; the default (1.8-compatible) keeps h5py and
@@ -115,7 +132,8 @@ void attr(hid_t obj, const char* name, const std::vector<std::string>& v) {
   Handle s(H5Screate_simple(1, &n, nullptr), H5Sclose);
   Handle a = fresh_attr(obj, name, t.id(), s.id());
   std::vector<char> buf(len * v.size(), '\0');
-  for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + i * len);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    std::copy(v[i].begin(), v[i].end(), buf.begin() + i * len);
   if (n) H5Awrite(a.id(), t.id(), buf.data());
 }
 
@@ -156,7 +174,8 @@ bool read_attr(hid_t obj, const char* name, std::string& out) {
 
 template <class T>
 void write(hid_t parent, const std::string& name, const T* data, const std::vector<hsize_t>& dims) {
-  if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(parent, name.c_str(), H5P_DEFAULT);
+  if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0)
+    H5Ldelete(parent, name.c_str(), H5P_DEFAULT);
   Handle s(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Handle d(H5Dcreate2(parent, name.c_str(), native_type<T>(), s.id(), H5P_DEFAULT, H5P_DEFAULT,
                       H5P_DEFAULT),
@@ -168,7 +187,8 @@ void write(hid_t parent, const std::string& name, const T* data, const std::vect
 }
 
 void write_text(hid_t parent, const std::string& name, const std::string& text) {
-  if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(parent, name.c_str(), H5P_DEFAULT);
+  if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0)
+    H5Ldelete(parent, name.c_str(), H5P_DEFAULT);
   Handle t = string_type(text.size() + 1);
   Handle s(H5Screate(H5S_SCALAR), H5Sclose);
   Handle d(H5Dcreate2(parent, name.c_str(), t.id(), s.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
@@ -223,7 +243,8 @@ void append(hid_t parent, const std::string& name, const T* data, std::size_t ro
     std::vector<hsize_t> maxd = dims, chunk = dims;
     maxd[0] = H5S_UNLIMITED;
     // Chunks of ~64 KiB or one row, whichever is larger: a snapshot row is one chunk.
-    hsize_t row = std::accumulate(row_dims.begin(), row_dims.end(), hsize_t{1}, std::multiplies<>());
+    hsize_t row =
+        std::accumulate(row_dims.begin(), row_dims.end(), hsize_t{1}, std::multiplies<>());
     chunk[0] = std::max<hsize_t>(1, 8192 / std::max<hsize_t>(row, 1));
     for (std::size_t k = 1; k < chunk.size(); ++k) chunk[k] = std::max<hsize_t>(chunk[k], 1);
     Handle s(H5Screate_simple(rank, dims.data(), maxd.data()), H5Sclose);
@@ -239,11 +260,13 @@ void append(hid_t parent, const std::string& name, const T* data, std::size_t ro
   if (rows == 0) return;
   Handle s0(H5Dget_space(d.id()), H5Sclose);
   std::vector<hsize_t> cur(static_cast<std::size_t>(rank));
-  if (H5Sget_simple_extent_ndims(s0.id()) != rank) throw RunError("dataset '" + name + "' has the wrong rank");
+  if (H5Sget_simple_extent_ndims(s0.id()) != rank)
+    throw RunError("dataset '" + name + "' has the wrong rank");
   H5Sget_simple_extent_dims(s0.id(), cur.data(), nullptr);
   std::vector<hsize_t> grown = cur;
   grown[0] += rows;
-  if (H5Dset_extent(d.id(), grown.data()) < 0) throw RunError("cannot extend dataset '" + name + "'");
+  if (H5Dset_extent(d.id(), grown.data()) < 0)
+    throw RunError("cannot extend dataset '" + name + "'");
   Handle fs(H5Dget_space(d.id()), H5Sclose);
   std::vector<hsize_t> start(static_cast<std::size_t>(rank), 0), count = grown;
   start[0] = cur[0];
@@ -254,10 +277,10 @@ void append(hid_t parent, const std::string& name, const T* data, std::size_t ro
     throw RunError("cannot write HDF5 dataset '" + name + "' (disk full?)");
 }
 
-#define CHUTE_H5_INSTANTIATE(T)                                                                  \
-  template void write<T>(hid_t, const std::string&, const T*, const std::vector<hsize_t>&);      \
-  template std::vector<T> read<T>(hid_t, const std::string&, std::vector<hsize_t>*);             \
-  template void append<T>(hid_t, const std::string&, const T*, std::size_t,                      \
+#define CHUTE_H5_INSTANTIATE(T)                                                                    \
+  template void write<T>(hid_t, const std::string&, const T*, const std::vector<hsize_t>&);        \
+  template std::vector<T> read<T>(hid_t, const std::string&, std::vector<hsize_t>*);               \
+  template void append<T>(hid_t, const std::string&, const T*, std::size_t,                        \
                           const std::vector<hsize_t>&);
 CHUTE_H5_INSTANTIATE(double)
 CHUTE_H5_INSTANTIATE(std::int64_t)

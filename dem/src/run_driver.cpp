@@ -47,11 +47,17 @@ namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Steps between overlap checks outside series/sample steps (a measuring step costs more).
 constexpr std::uint64_t kOverlapCheckEvery = 64;
+/// Steps between the per-grain tripwire checks: one pass over x, v, w costs ~10 % of a serial
+/// step at N = 15584, so every 8th step (~1 %); a blown-up grain stays NaN, fast or behind a
+/// wall for far longer than 8 steps.
+constexpr std::uint64_t kGrainCheckEvery = 8;
 /// Steps between clock reads (progress, wall-clock checkpoints).
 constexpr std::uint64_t kClockEvery = 32;
 
 volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_stop_signal(int s) { g_signal = s; }
+extern "C" void on_stop_signal(int s) {
+  g_signal = s;
+}
 
 // Installs SIGINT/SIGTERM handlers that only set a flag; the loop checkpoints and stops.
 class SignalGuard {
@@ -75,11 +81,15 @@ public:
 
 private:
   bool on_;
-  struct sigaction old_int_ {}, old_term_ {};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 std::string signal_name(int s) {
-  return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : s < 0 ? "--stop-after" : "signal " + std::to_string(s);
+  return s == SIGINT    ? "SIGINT"
+         : s == SIGTERM ? "SIGTERM"
+         : s < 0        ? "--stop-after"
+                        : "signal " + std::to_string(s);
 }
 
 struct SeriesRow {
@@ -104,17 +114,23 @@ struct DriverState {
   double steady_since = kNaN;
   std::int64_t average_start = -1; ///< step the averaging window opened at; -1: not yet
   std::uint64_t end_step = 0;
-  bool fallback_average = false;   ///< until_steady hit the cap without a steady state
-  std::vector<double> vl_samples;  ///< V_L at each diagnostic sample
-  double wall_seconds = 0;         ///< stepping wall time, all sessions
+  bool fallback_average = false;  ///< until_steady hit the cap without a steady state
+  std::vector<double> vl_samples; ///< V_L at each diagnostic sample
+  double wall_seconds = 0;        ///< stepping wall time, all sessions
   long long resumes = 0;
   std::string first_start, first_command, first_host;
 };
 
-const char* const kObservables[] = {"V_L", "kinetic_energy_translational",
-                                    "kinetic_energy_rotational", "kinetic_energy",
-                                    "elastic_energy", "pair_contacts", "wall_contacts",
-                                    "contacts", "mean_height", "max_overlap"};
+const char* const kObservables[] = {"V_L",
+                                    "kinetic_energy_translational",
+                                    "kinetic_energy_rotational",
+                                    "kinetic_energy",
+                                    "elastic_energy",
+                                    "pair_contacts",
+                                    "wall_contacts",
+                                    "contacts",
+                                    "mean_height",
+                                    "max_overlap"};
 
 double progress_interval_from(const Scene& s) {
   try {
@@ -133,7 +149,9 @@ void fsync_path(const std::string& path, bool directory) {
 }
 
 std::uint64_t steps_of(double interval, double dt) {
-  return interval > 0 ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(interval / dt))) : 0;
+  return interval > 0
+             ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(interval / dt)))
+             : 0;
 }
 
 class Driver {
@@ -174,7 +192,7 @@ private:
   std::vector<SeriesRow> series_;
   std::vector<Snapshot> pending_;
   std::vector<std::pair<std::uint64_t, double>> committed_snaps_; // step, time in the file
-  bool have_file_ = false;          // path_ holds a file this run wrote (or resumed)
+  bool have_file_ = false; // path_ holds a file this run wrote (or resumed)
   std::uint64_t n_series_ = 1, n_snap_ = 0, n_sample_ = 1, n_ckpt_ = 0;
   std::uint64_t cap_step_ = 0, avg_steps_ = 0;
   std::string session_start_;
@@ -198,7 +216,8 @@ void Driver::schedule() {
   avg_steps_ = steps_of(s.average_window, dt);
   crit_.window = s.steady_window;
   crit_.tolerance = s.steady_tolerance;
-  if (s.mode == "until_steady") cap_step_ = static_cast<std::uint64_t>(std::llround(s.max_duration / dt));
+  if (s.mode == "until_steady")
+    cap_step_ = static_cast<std::uint64_t>(std::llround(s.max_duration / dt));
 }
 
 void Driver::setup_fresh() {
@@ -207,7 +226,8 @@ void Driver::setup_fresh() {
   scene_ = opt_.scene_path.empty() ? default_scene(sets) : load_scene_file(opt_.scene_path, sets);
   path_ = opt_.output;
   if (path_.empty()) {
-    const std::string stem = opt_.scene_path.empty() ? "chute_run" : fs::path(opt_.scene_path).stem().string();
+    const std::string stem =
+        opt_.scene_path.empty() ? "chute_run" : fs::path(opt_.scene_path).stem().string();
     path_ = stem + ".h5";
   }
   if (fs::exists(path_) && !ctl_.overwrite)
@@ -223,7 +243,8 @@ void Driver::setup_fresh() {
     ds_.end_step = cap_step_;
   } else {
     ds_.end_step = static_cast<std::uint64_t>(std::llround(s.duration / dt));
-    ds_.average_start = static_cast<std::int64_t>(ds_.end_step > avg_steps_ ? ds_.end_step - avg_steps_ : 0);
+    ds_.average_start =
+        static_cast<std::int64_t>(ds_.end_step > avg_steps_ ? ds_.end_step - avg_steps_ : 0);
   }
   ds_.first_start = session_start_;
   ds_.first_command = command_line();
@@ -234,10 +255,15 @@ void Driver::read_series(hid_t f) {
   series_.clear();
   if (!h5::exists(f, "observables/V_L/value")) return;
   auto steps = h5::read<std::uint64_t>(f, "observables/V_L/step");
-  auto col = [&](const char* name) { return h5::read<double>(f, std::string("observables/") + name + "/value"); };
-  auto icol = [&](const char* name) { return h5::read<std::int64_t>(f, std::string("observables/") + name + "/value"); };
+  auto col = [&](const char* name) {
+    return h5::read<double>(f, std::string("observables/") + name + "/value");
+  };
+  auto icol = [&](const char* name) {
+    return h5::read<std::int64_t>(f, std::string("observables/") + name + "/value");
+  };
   const auto time = h5::read<double>(f, "observables/V_L/time");
-  const auto vl = col("V_L"), et = col("kinetic_energy_translational"), er = col("kinetic_energy_rotational");
+  const auto vl = col("V_L"), et = col("kinetic_energy_translational"),
+             er = col("kinetic_energy_rotational");
   const auto el = col("elastic_energy"), mh = col("mean_height"), mo = col("max_overlap");
   const auto pc = icol("pair_contacts"), wc = icol("wall_contacts");
   const auto fb = col("force_base");
@@ -250,7 +276,8 @@ void Driver::read_series(hid_t f) {
   if (time.size() != n || vl.size() != n || et.size() != n || er.size() != n || el.size() != n ||
       mh.size() != n || mo.size() != n || pc.size() != n || wc.size() != n || fb.size() != 3 * n ||
       (!fl.empty() && (fl.size() != 3 * n || fh.size() != 3 * n)))
-    throw InputError("'" + path_ + "': the /observables series have unequal lengths (damaged file)");
+    throw InputError("'" + path_ +
+                     "': the /observables series have unequal lengths (damaged file)");
   series_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     SeriesRow& r = series_[i];
@@ -270,10 +297,13 @@ void Driver::setup_resume() {
     throw InputError("--resume takes the scene from the run file; drop the scene file and --set");
   path_ = opt_.resume;
   if (!opt_.output.empty() && fs::path(opt_.output) != fs::path(path_))
-    throw InputError("--resume " + path_ + " continues that file; -o " + opt_.output + " must be the same or absent");
-  const runfile::RunSummary prev = runfile::read_run_summary(path_); // clear errors for foreign files
+    throw InputError("--resume " + path_ + " continues that file; -o " + opt_.output +
+                     " must be the same or absent");
+  const runfile::RunSummary prev =
+      runfile::read_run_summary(path_); // clear errors for foreign files
   if (prev.state != "running")
-    throw InputError("'" + path_ + "' is " + prev.state + "; only a running (interrupted) run can be resumed");
+    throw InputError("'" + path_ + "' is " + prev.state +
+                     "; only a running (interrupted) run can be resumed");
   std::remove((path_ + ".tmp").c_str()); // a commit killed half-way
   h5::Quiet quiet;
   h5::Handle f = h5::open_file(path_, false);
@@ -287,7 +317,8 @@ void Driver::setup_resume() {
     h5::Handle pg = h5::open_group(f.id(), "parameters");
     double dt = 0;
     if (!h5::read_attr(pg.id(), "dt", dt) || dt != contacts_.dt)
-      throw InputError("'" + path_ + "': the time step derived now (" + std::to_string(contacts_.dt) +
+      throw InputError("'" + path_ + "': the time step derived now (" +
+                       std::to_string(contacts_.dt) +
                        ") differs from the file's; it was written by another chute version");
   }
   h5::Handle cg = h5::open_group(f.id(), "checkpoint");
@@ -301,9 +332,11 @@ void Driver::setup_resume() {
   h5::read_attr(dg.id(), "steady", v);
   ds_.steady = v != 0;
   h5::read_attr(dg.id(), "steady_since", ds_.steady_since);
-  if (!h5::read_attr(dg.id(), "average_start", v)) throw InputError("'" + path_ + "': damaged checkpoint (no average_start)");
+  if (!h5::read_attr(dg.id(), "average_start", v))
+    throw InputError("'" + path_ + "': damaged checkpoint (no average_start)");
   ds_.average_start = v;
-  if (!h5::read_attr(dg.id(), "end_step", v)) throw InputError("'" + path_ + "': damaged checkpoint (no end_step)");
+  if (!h5::read_attr(dg.id(), "end_step", v))
+    throw InputError("'" + path_ + "': damaged checkpoint (no end_step)");
   ds_.end_step = static_cast<std::uint64_t>(v);
   h5::read_attr(dg.id(), "fallback_average", v);
   ds_.fallback_average = v != 0;
@@ -323,7 +356,8 @@ void Driver::setup_resume() {
   if (h5::exists(f.id(), "particles/all/position/step")) {
     auto st2 = h5::read<std::uint64_t>(f.id(), "particles/all/position/step");
     auto tt = h5::read<double>(f.id(), "particles/all/position/time");
-    for (std::size_t i = 0; i < st2.size() && i < tt.size(); ++i) committed_snaps_.push_back({st2[i], tt[i]});
+    for (std::size_t i = 0; i < st2.size() && i < tt.size(); ++i)
+      committed_snaps_.push_back({st2[i], tt[i]});
   }
   schedule();
   have_file_ = true;
@@ -355,7 +389,8 @@ Snapshot Driver::snapshot() const {
   s.time = sim_->time();
   s.x = p.x, s.v = p.v, s.w = p.w, s.id = p.id;
   s.image.resize(3 * p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) s.image[3 * i] = p.img_x[i], s.image[3 * i + 1] = p.img_y[i];
+  for (std::size_t i = 0; i < p.size(); ++i)
+    s.image[3 * i] = p.img_x[i], s.image[3 * i + 1] = p.img_y[i];
   return s;
 }
 
@@ -459,8 +494,8 @@ void Driver::write_static(hid_t f) const {
     h5::attr(g.id(), "force_loop", sim_->force_loop_name());
     h5::attr(g.id(), "rotation", sim_->rotation_enabled());
     h5::attr(g.id(), "threads", sim_->threads());
-    const std::pair<const char*, const ContactCoefficients*> types[] = {{"grain_grain", &contacts_.grain},
-                                                                        {"grain_wall", &contacts_.wall}};
+    const std::pair<const char*, const ContactCoefficients*> types[] = {
+        {"grain_grain", &contacts_.grain}, {"grain_wall", &contacts_.wall}};
     for (const auto& [name, c] : types) {
       h5::Handle t = h5::create_group(g.id(), name);
       h5::attr(t.id(), "kn", c->kn);
@@ -529,7 +564,8 @@ void Driver::write_observables(hid_t f) const {
     h5::Handle g = group(walls[w]);
     std::vector<double> v(3 * n);
     for (std::size_t i = 0; i < n; ++i)
-      v[3 * i] = series_[i].force[w].x, v[3 * i + 1] = series_[i].force[w].y, v[3 * i + 2] = series_[i].force[w].z;
+      v[3 * i] = series_[i].force[w].x, v[3 * i + 1] = series_[i].force[w].y,
+            v[3 * i + 2] = series_[i].force[w].z;
     h5::write(g.id(), "value", v.data(), {hsize_t(n), 3});
     h5::attr(g.id(), "doc", "force exerted by the grains on the wall (x, y, z)");
   }
@@ -540,7 +576,9 @@ void Driver::write_particles(hid_t f, const std::vector<Snapshot>& snaps) const 
     h5::Handle all = h5::create_group(f, "particles/all");
     h5::Handle box = h5::create_group(all.id(), "box");
     h5::attr(box.id(), "dimension", 3);
-    h5::attr(box.id(), "boundary", std::vector<std::string>{"periodic", scene_->periodic_y ? "periodic" : "none", "none"});
+    h5::attr(
+        box.id(), "boundary",
+        std::vector<std::string>{"periodic", scene_->periodic_y ? "periodic" : "none", "none"});
     // H5MD edges; z is open (0 = unbounded).
     const std::vector<double> edges{scene_->length, scene_->width, 0.0};
     h5::write(box.id(), "edges", edges);
@@ -548,17 +586,22 @@ void Driver::write_particles(hid_t f, const std::vector<Snapshot>& snaps) const 
   h5::Handle all = h5::open_group(f, "particles/all");
   const hsize_t N = sim_->particles().size();
   for (const auto& s : snaps) {
-    const std::pair<const char*, const std::vector<Vec3>*> vecs[] = {{"position", &s.x}, {"velocity", &s.v}, {"omega", &s.w}};
+    const std::pair<const char*, const std::vector<Vec3>*> vecs[] = {
+        {"position", &s.x}, {"velocity", &s.v}, {"omega", &s.w}};
     for (const auto& [name, v] : vecs) {
-      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name) : h5::create_group(all.id(), name);
+      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name)
+                                                : h5::create_group(all.id(), name);
       h5::append(g.id(), "value", reinterpret_cast<const double*>(v->data()), 1, {N, 3});
       h5::append(g.id(), "step", &s.step, 1, {});
       h5::append(g.id(), "time", &s.time, 1, {});
     }
     for (const char* name : {"image", "id"}) {
-      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name) : h5::create_group(all.id(), name);
-      if (std::string(name) == "image") h5::append(g.id(), "value", s.image.data(), 1, {N, 3});
-      else h5::append(g.id(), "value", s.id.data(), 1, {N});
+      h5::Handle g = h5::exists(all.id(), name) ? h5::open_group(all.id(), name)
+                                                : h5::create_group(all.id(), name);
+      if (std::string(name) == "image")
+        h5::append(g.id(), "value", s.image.data(), 1, {N, 3});
+      else
+        h5::append(g.id(), "value", s.id.data(), 1, {N});
       h5::append(g.id(), "step", &s.step, 1, {});
       h5::append(g.id(), "time", &s.time, 1, {});
     }
@@ -573,26 +616,30 @@ void Driver::write_xdmf() const {
   std::ostringstream x;
   x << std::setprecision(17);
   x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n"
-    << " <Domain>\n  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    << " <Domain>\n  <Grid Name=\"particles\" GridType=\"Collection\" "
+       "CollectionType=\"Temporal\">\n";
   auto slab = [&](std::size_t k, const char* path, int comps, const char* type, int prec) {
     std::ostringstream d;
-    const std::string dims = comps > 1 ? std::to_string(N) + " " + std::to_string(comps) : std::to_string(N);
+    const std::string dims =
+        comps > 1 ? std::to_string(N) + " " + std::to_string(comps) : std::to_string(N);
     const std::string full = std::to_string(S) + " " + dims;
     const int rank = comps > 1 ? 3 : 2;
     d << "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << dims << "\" Type=\"HyperSlab\">\n"
-      << "      <DataItem Dimensions=\"3 " << rank << "\" Format=\"XML\">" << k << (rank == 3 ? " 0 0" : " 0")
-      << (rank == 3 ? " 1 1 1 1 " : " 1 1 1 ") << dims << "</DataItem>\n"
-      << "      <DataItem Dimensions=\"" << full << "\" NumberType=\"" << type << "\" Precision=\"" << prec
-      << "\" Format=\"HDF\">" << file << ":" << path << "</DataItem>\n     </DataItem>\n";
+      << "      <DataItem Dimensions=\"3 " << rank << "\" Format=\"XML\">" << k
+      << (rank == 3 ? " 0 0" : " 0") << (rank == 3 ? " 1 1 1 1 " : " 1 1 1 ") << dims
+      << "</DataItem>\n"
+      << "      <DataItem Dimensions=\"" << full << "\" NumberType=\"" << type << "\" Precision=\""
+      << prec << "\" Format=\"HDF\">" << file << ":" << path << "</DataItem>\n     </DataItem>\n";
     return d.str();
   };
   for (std::size_t k = 0; k < S; ++k) {
     x << "   <Grid Name=\"step_" << committed_snaps_[k].first << "\" GridType=\"Uniform\">\n"
       << "    <Time Value=\"" << committed_snaps_[k].second << "\"/>\n"
       << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
-      << "    <Geometry GeometryType=\"XYZ\">\n" << slab(k, "/particles/all/position/value", 3, "Float", 8)
-      << "    </Geometry>\n";
-    const char* attrs[][2] = {{"velocity", "/particles/all/velocity/value"}, {"omega", "/particles/all/omega/value"}};
+      << "    <Geometry GeometryType=\"XYZ\">\n"
+      << slab(k, "/particles/all/position/value", 3, "Float", 8) << "    </Geometry>\n";
+    const char* attrs[][2] = {{"velocity", "/particles/all/velocity/value"},
+                              {"omega", "/particles/all/omega/value"}};
     for (const auto& a : attrs)
       x << "    <Attribute Name=\"" << a[0] << "\" AttributeType=\"Vector\" Center=\"Node\">\n"
         << slab(k, a[1], 3, "Float", 8) << "    </Attribute>\n";
@@ -635,7 +682,8 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       h5::attr(dg.id(), "fallback_average", ds_.fallback_average);
       h5::attr(dg.id(), "wall_seconds", ds_.wall_seconds);
       h5::attr(dg.id(), "resumes", ds_.resumes);
-      h5::attr(dg.id(), "interrupted_by", out_.interrupted_by ? signal_name(out_.interrupted_by) : std::string());
+      h5::attr(dg.id(), "interrupted_by",
+               out_.interrupted_by ? signal_name(out_.interrupted_by) : std::string());
       h5::write(dg.id(), "vl_samples", ds_.vl_samples);
       h5::Handle dd = h5::create_group(cg.id(), "diagnostics");
       diag_->save(dd.id());
@@ -658,8 +706,10 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       }
       h5::write(tg.id(), "id", ids);
       h5::write(tg.id(), "index", idx);
-      h5::write(tg.id(), "position", reinterpret_cast<const double*>(xs.data()), {hsize_t(xs.size()), 3});
-      h5::write(tg.id(), "velocity", reinterpret_cast<const double*>(vs.data()), {hsize_t(vs.size()), 3});
+      h5::write(tg.id(), "position", reinterpret_cast<const double*>(xs.data()),
+                {hsize_t(xs.size()), 3});
+      h5::write(tg.id(), "velocity", reinterpret_cast<const double*>(vs.data()),
+                {hsize_t(vs.size()), 3});
     }
     const runfile::RunSummary sum = make_summary(state, final);
     runfile::write_run_summary(f.id(), sum);
@@ -667,7 +717,8 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       // Not in /summary: every attribute there is read back as a named scalar.
       h5::Handle sg = h5::create_group(f.id(), "run");
       const double dt = contacts_.dt;
-      h5::attr(sg.id(), "average_start", ds_.average_start >= 0 ? double(ds_.average_start) * dt : kNaN);
+      h5::attr(sg.id(), "average_start",
+               ds_.average_start >= 0 ? double(ds_.average_start) * dt : kNaN);
       h5::attr(sg.id(), "average_end", ds_.average_start >= 0 ? double(ds_.end_step) * dt : kNaN);
       h5::attr(sg.id(), "average_samples", static_cast<long long>(ds_.vl_samples.size()));
       h5::attr(sg.id(), "fallback_average", ds_.fallback_average);
@@ -677,7 +728,8 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
     if (final) diag_->write_hdf5(f.id());
     out_.v_l = sum.scalars.at("V_L").value;
     out_.v_l_stderr = sum.scalars.at("V_L").stderr_;
-    if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw RunError("cannot flush '" + tmp + "' (disk full?)");
+    if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0)
+      throw RunError("cannot flush '" + tmp + "' (disk full?)");
   }
   fsync_path(tmp, false);
   std::error_code ec;
@@ -709,14 +761,20 @@ void Driver::trip(const Trip& t) {
 
 RunOutcome Driver::run() {
   session_start_ = utc_now_iso();
-  if (opt_.resume.empty()) setup_fresh();
-  else setup_resume();
+  if (opt_.resume.empty())
+    setup_fresh();
+  else
+    setup_resume();
   const Scene& s = *scene_;
   const double dt = contacts_.dt;
   const std::size_t N = sim_->particles().size();
-  Progress progress(opt_.quiet, ctl_.progress_interval_s >= 0 ? ctl_.progress_interval_s : progress_interval_from(s));
+  Progress progress(opt_.quiet, ctl_.progress_interval_s >= 0 ? ctl_.progress_interval_s
+                                                              : progress_interval_from(s));
   if (!opt_.quiet)
-    std::cerr << "chute dem run: " << (opt_.resume.empty() ? s.origin : "resuming " + path_ + " at t = " + std::to_string(sim_->time()))
+    std::cerr << "chute dem run: "
+              << (opt_.resume.empty()
+                      ? s.origin
+                      : "resuming " + path_ + " at t = " + std::to_string(sim_->time()))
               << ", N = " << N << ", theta = " << s.angle_deg() << " deg, dt = " << dt << ", mode "
               << s.mode << ", force loop " << sim_->force_loop_name() << " -> " << path_ << "\n";
   SignalGuard signals(ctl_.handle_signals);
@@ -729,7 +787,9 @@ RunOutcome Driver::run() {
   }
   last_commit_ = std::chrono::steady_clock::now();
   const auto loop_start = std::chrono::steady_clock::now();
-  auto wall_now = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count(); };
+  auto wall_now = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  };
   StepTally tally;
   std::vector<ContactRecord> records;
   const bool want_records = diag_->needs_records();
@@ -750,7 +810,7 @@ RunOutcome Driver::run() {
     records.clear();
     sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr);
     if (ctl_.after_step) ctl_.after_step(*sim_, k);
-    {
+    if (k % kGrainCheckEvery == 0 || k == ds_.end_step) {
       const Trip t = check_grains(*sim_);
       if (t.tripped) trip(t);
     }
@@ -769,9 +829,11 @@ RunOutcome Driver::run() {
         ds_.vl_samples.push_back(sim_->mean_velocity_x());
       }
       if (n_snap_ && k % n_snap_ == 0) pending_.push_back(snapshot());
-      output_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
+      output_seconds_ +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
     }
-    const bool stop_now = g_signal != 0 || (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
+    const bool stop_now =
+        g_signal != 0 || (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
     bool checkpoint = n_ckpt_ && k % n_ckpt_ == 0 && k < ds_.end_step;
     if (k % kClockEvery == 0 || stop_now) {
       const auto now = std::chrono::steady_clock::now();
@@ -802,7 +864,8 @@ RunOutcome Driver::run() {
   out_.wall_seconds = wall_now();
   if (!out_.interrupted_by) {
     if (committed_snaps_.empty() || committed_snaps_.back().first != sim_->step_count())
-      if (pending_.empty() || pending_.back().step != sim_->step_count()) pending_.push_back(snapshot());
+      if (pending_.empty() || pending_.back().step != sim_->step_count())
+        pending_.push_back(snapshot());
     ds_.wall_seconds = wall_before + out_.wall_seconds;
     out_.state = ds_.steady ? "steady" : "finished";
     commit(out_.state, true);
@@ -825,14 +888,26 @@ std::string json_string(const std::string& s) {
   os << '"';
   for (unsigned char c : s) {
     switch (c) {
-    case '"': os << "\\\""; break;
-    case '\\': os << "\\\\"; break;
-    case '\n': os << "\\n"; break;
-    case '\t': os << "\\t"; break;
-    case '\r': os << "\\r"; break;
+    case '"':
+      os << "\\\"";
+      break;
+    case '\\':
+      os << "\\\\";
+      break;
+    case '\n':
+      os << "\\n";
+      break;
+    case '\t':
+      os << "\\t";
+      break;
+    case '\r':
+      os << "\\r";
+      break;
     default:
-      if (c < 0x20) os << "\\u" << std::hex << std::setw(4) << std::setfill('0') << int(c) << std::dec;
-      else os << c;
+      if (c < 0x20)
+        os << "\\u" << std::hex << std::setw(4) << std::setfill('0') << int(c) << std::dec;
+      else
+        os << c;
     }
   }
   os << '"';
@@ -864,7 +939,8 @@ void run_command(const RunOptions& o) {
   os << std::setprecision(6);
   if (r.interrupted_by) {
     os << "chute dem run: interrupted by " << signal_name(r.interrupted_by) << " at t = " << r.time
-       << "; checkpoint written to " << r.path << " (continue with: chute dem run --resume " << r.path << ")\n";
+       << "; checkpoint written to " << r.path << " (continue with: chute dem run --resume "
+       << r.path << ")\n";
     std::cout << os.str() << std::flush;
     if (r.interrupted_by > 0) std::exit(128 + r.interrupted_by);
     return;
@@ -872,9 +948,11 @@ void run_command(const RunOptions& o) {
   os << "chute dem run: " << r.state << " at t = " << r.time << " (" << r.step << " steps)\n"
      << "  V_L = " << r.v_l;
   if (std::isfinite(r.v_l_stderr)) os << " +- " << r.v_l_stderr;
-  os << "\n  steady: " << (r.steady ? "yes, since t = " + std::to_string(r.steady_since) : std::string("no (marked \"not steady\")"))
-     << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints << " writes, "
-     << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
+  os << "\n  steady: "
+     << (r.steady ? "yes, since t = " + std::to_string(r.steady_since)
+                  : std::string("no (marked \"not steady\")"))
+     << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints
+     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
   std::cout << os.str();
 }
 
@@ -920,36 +998,48 @@ std::string run_info(const std::string& path, bool json) {
 
   std::ostringstream os;
   if (json) {
-    os << "{\"path\": " << json_string(path) << ", \"format\": \"chute-run\", \"state\": " << json_string(s.state)
-       << ", \"steady\": " << (s.steady ? "true" : "false") << ", \"steady_since\": " << json_number(s.steady_since)
+    os << "{\"path\": " << json_string(path)
+       << ", \"format\": \"chute-run\", \"state\": " << json_string(s.state)
+       << ", \"steady\": " << (s.steady ? "true" : "false")
+       << ", \"steady_since\": " << json_number(s.steady_since)
        << ", \"regime\": " << json_string(s.regime) << ", \"duration\": " << json_number(s.duration)
-       << ", \"holdup\": " << json_number(s.holdup) << ", \"angle_deg\": " << json_number(s.angle_deg)
+       << ", \"holdup\": " << json_number(s.holdup)
+       << ", \"angle_deg\": " << json_number(s.angle_deg)
        << ", \"length\": " << json_number(s.length) << ", \"width\": " << json_number(s.width)
        << ", \"grain_friction\": " << json_number(s.grain_friction)
        << ", \"wall_friction\": " << json_number(s.wall_friction)
        << ", \"stiffness\": " << json_number(s.stiffness) << ", \"grains\": " << grains
        << ", \"dt\": " << json_number(dt) << ", \"checkpoint_time\": " << json_number(t_ckpt)
        << ", \"snapshots\": " << snaps << ", \"series_samples\": " << series
-       << ", \"code_version\": " << json_string(code_version) << ", \"start_time\": " << json_string(start)
-       << ", \"end_time\": " << json_string(end) << ", \"interrupted_by\": " << json_string(interrupted)
+       << ", \"code_version\": " << json_string(code_version)
+       << ", \"start_time\": " << json_string(start) << ", \"end_time\": " << json_string(end)
+       << ", \"interrupted_by\": " << json_string(interrupted)
        << ", \"tripwire\": " << json_string(trip_msg);
     for (const auto& [k, v] : s.scalars)
-      os << ", " << json_string(k) << ": " << json_number(v.value) << ", " << json_string(k + "_stderr")
-         << ": " << json_number(v.stderr_);
-    os << ", \"scene_origin\": " << json_string(origin) << ", \"scene\": " << json_string(scene_text) << "}\n";
+      os << ", " << json_string(k) << ": " << json_number(v.value) << ", "
+         << json_string(k + "_stderr") << ": " << json_number(v.stderr_);
+    os << ", \"scene_origin\": " << json_string(origin)
+       << ", \"scene\": " << json_string(scene_text) << "}\n";
     return os.str();
   }
   os << std::setprecision(6);
   os << path << ": chute run, state " << s.state;
-  if (!interrupted.empty() && s.state == "running") os << " (interrupted by " << interrupted << "; resume with chute dem run --resume " << path << ")";
-  os << "\n  duration     " << s.duration << " (checkpoint at t = " << t_ckpt << ", dt = " << dt << ")\n"
-     << "  steady       " << (s.steady ? "yes, since t = " + std::to_string(s.steady_since) : std::string("no (not steady)"))
-     << "\n  regime       " << s.regime << "\n  grains       " << grains << "\n  geometry     H = " << s.holdup
-     << ", theta = " << s.angle_deg << " deg, L = " << s.length << ", W = "
-     << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic")) << "\n  friction     grain "
-     << s.grain_friction << ", wall " << s.wall_friction << "; stiffness " << s.stiffness << "\n  output       "
-     << series << " series samples, " << snaps << " snapshots\n  code         " << code_version << ", "
-     << start << " .. " << end << "\n";
+  if (!interrupted.empty() && s.state == "running")
+    os << " (interrupted by " << interrupted << "; resume with chute dem run --resume " << path
+       << ")";
+  os << "\n  duration     " << s.duration << " (checkpoint at t = " << t_ckpt << ", dt = " << dt
+     << ")\n"
+     << "  steady       "
+     << (s.steady ? "yes, since t = " + std::to_string(s.steady_since)
+                  : std::string("no (not steady)"))
+     << "\n  regime       " << s.regime << "\n  grains       " << grains
+     << "\n  geometry     H = " << s.holdup << ", theta = " << s.angle_deg
+     << " deg, L = " << s.length
+     << ", W = " << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic"))
+     << "\n  friction     grain " << s.grain_friction << ", wall " << s.wall_friction
+     << "; stiffness " << s.stiffness << "\n  output       " << series << " series samples, "
+     << snaps << " snapshots\n  code         " << code_version << ", " << start << " .. " << end
+     << "\n";
   if (!trip_msg.empty()) os << "  tripwire     " << trip_msg << "\n";
   os << "  summary:\n";
   for (const auto& [k, v] : s.scalars) {
@@ -971,18 +1061,21 @@ void add_more_dem_commands(CLI::App& dem) {
   }
   if (run) {
     RunControl& c = cli_run_control();
-    run->add_option("--progress-interval", c.progress_interval_s,
-                    "seconds between progress lines off a terminal (default: run.progress_interval)");
+    run->add_option(
+        "--progress-interval", c.progress_interval_s,
+        "seconds between progress lines off a terminal (default: run.progress_interval)");
     run->add_flag("--overwrite", c.overwrite, "replace an existing output file");
-    run->add_option("--stop-after", c.stop_after_time,
-                    "checkpoint and stop at this simulated time, as on SIGTERM (testing, batch slices)");
+    run->add_option(
+        "--stop-after", c.stop_after_time,
+        "checkpoint and stop at this simulated time, as on SIGTERM (testing, batch slices)");
   }
   struct InfoOpts {
     std::string path;
     bool json = false;
   };
   auto o = std::make_shared<InfoOpts>();
-  auto* c = dem.add_subcommand("info", "Describe a run file: scene, state, duration, summary numbers");
+  auto* c =
+      dem.add_subcommand("info", "Describe a run file: scene, state, duration, summary numbers");
   c->add_option("run", o->path, "run file (HDF5)")->required();
   c->add_flag("--json", o->json, "print JSON");
   c->callback([o] { std::cout << run_info(o->path, o->json); });

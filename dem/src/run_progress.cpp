@@ -24,10 +24,14 @@ std::string Progress::line(const ProgressState& s, double rate, double eta_s) {
   os << ", " << rate << " particle-steps/s, ETA ";
   if (std::isfinite(eta_s) && eta_s >= 0) {
     const long long e = std::llround(eta_s);
-    if (s.time >= s.target) os << "0s";
-    else if (e >= 3600) os << e / 3600 << "h" << (e % 3600) / 60 << "m";
-    else if (e >= 60) os << e / 60 << "m" << e % 60 << "s";
-    else os << e << "s";
+    if (s.time >= s.target)
+      os << "0s";
+    else if (e >= 3600)
+      os << e / 3600 << "h" << (e % 3600) / 60 << "m";
+    else if (e >= 60)
+      os << e / 60 << "m" << e % 60 << "s";
+    else
+      os << e << "s";
   } else {
     os << "?";
   }
@@ -54,10 +58,14 @@ void Progress::update(const ProgressState& s, bool force) {
   last_ = now;
   last_ps_ = s.particle_steps;
   last_time_ = s.time;
-  const double eta = s.time >= s.target ? 0.0 : sim_rate_ > 0 ? (s.target - s.time) / sim_rate_ : NAN;
+  const double eta = s.time >= s.target ? 0.0
+                     : sim_rate_ > 0    ? (s.target - s.time) / sim_rate_
+                                        : NAN;
   const std::string l = line(s, rate_, eta);
-  if (tty_) std::fprintf(out_, "\r%-110s", l.c_str());
-  else std::fprintf(out_, "%s\n", l.c_str());
+  if (tty_)
+    std::fprintf(out_, "\r%-110s", l.c_str());
+  else
+    std::fprintf(out_, "%s\n", l.c_str());
   std::fflush(out_);
   printed_ = true;
 }

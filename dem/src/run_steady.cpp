@@ -18,7 +18,8 @@ DriftResult drift_test(const std::vector<double>& t, const std::vector<double>& 
   if (t_end - t[0] < c.window * (1.0 - 1e-9)) return r;
   const double t0 = t_end - c.window;
   const auto first = static_cast<std::size_t>(
-      std::lower_bound(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(n), t0 - 1e-9 * c.window) -
+      std::lower_bound(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(n),
+                       t0 - 1e-9 * c.window) -
       t.begin());
   const std::size_t m = n - first;
   r.samples = m;

@@ -9,7 +9,8 @@ namespace chute::dem {
 namespace {
 
 // Classifies grain i; 0 = fine. Comparisons are written so that NaN fails them.
-int classify(const Vec3& x, const Vec3& v, const Vec3& w, double W, bool walls, double vmax2) noexcept {
+int classify(const Vec3& x, const Vec3& v, const Vec3& w, double W, bool walls,
+             double vmax2) noexcept {
   const double s = x.x + x.y + x.z + v.x + v.y + v.z + w.x + w.y + w.z;
   if (!std::isfinite(s)) return 1;
   if (!(x.z >= 0.0)) return 2;
@@ -27,6 +28,7 @@ Trip check_grains(const Simulation& sim) noexcept {
   const bool walls = sc.has_side_walls();
   const std::size_t n = p.size();
   std::size_t bad = 0;
+#pragma omp parallel for reduction(+ : bad) num_threads(sim.threads()) schedule(static)
   for (std::size_t i = 0; i < n; ++i) bad += classify(p.x[i], p.v[i], p.w[i], W, walls, vmax2) != 0;
   Trip t;
   if (bad == 0) return t;
@@ -92,7 +94,8 @@ Trip check_overlap(const Simulation& sim, const StepTally& tally) {
       if (delta > sc.max_overlap) mark[i] = mark[en.j] = 1;
     }
     double dw = p.r[i] - p.x[i].z;
-    if (sc.has_side_walls()) dw = std::max({dw, p.r[i] - p.x[i].y, p.r[i] - (box.width - p.x[i].y)});
+    if (sc.has_side_walls())
+      dw = std::max({dw, p.r[i] - p.x[i].y, p.r[i] - (box.width - p.x[i].y)});
     if (dw > sc.max_overlap) mark[i] = 1;
   }
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -104,7 +107,8 @@ Trip check_overlap(const Simulation& sim, const StepTally& tally) {
   os.precision(6);
   os << "overlap " << tally.max_overlap << " D exceeds limits.max_overlap = " << sc.max_overlap
      << " (" << t.count << " grain(s) involved"
-     << (t.grains.empty() ? std::string() : ", e.g. grain id " + std::to_string(p.id[t.grains.front()]))
+     << (t.grains.empty() ? std::string()
+                          : ", e.g. grain id " + std::to_string(p.id[t.grains.front()]))
      << "); the time step is too large for the impact speeds, or the stiffness too low";
   t.message = os.str();
   return t;

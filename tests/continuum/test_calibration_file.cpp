@@ -103,14 +103,17 @@ TEST_CASE("calibration file: absent tables take the documented default and say s
 
 TEST_CASE("calibration file: bad input names file, key and range", "[continuum][calibration]") {
   CHECK_THROWS_WITH(read_calibration("/nonexistent/calib.toml"), Catch::Contains("no such file"));
-  CHECK_THROWS_WITH(read_calibration(write_tmp("fmt.toml", "format = \"chute-run\"\nformat_version = 1\n")),
-                    Catch::Contains("chute-calibration"));
-  CHECK_THROWS_WITH(read_calibration(write_tmp("ver.toml", "format = \"chute-calibration\"\nformat_version = 2\n")),
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("fmt.toml", "format = \"chute-run\"\nformat_version = 1\n")),
+      Catch::Contains("chute-calibration"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp(
+                        "ver.toml", "format = \"chute-calibration\"\nformat_version = 2\n")),
                     Catch::Contains("format_version"));
-  CHECK_THROWS_WITH(read_calibration(write_tmp("bad.toml", "format = \"chute-calibration\"\n"
-                                                           "format_version = 1\n[friction]\n"
-                                                           "mu_min = 0.3\nfr0 = -1\nmu_sat = 0.7\n")),
-                    Catch::Contains("[friction] fr0") && Catch::Contains("-1"));
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("bad.toml", "format = \"chute-calibration\"\n"
+                                             "format_version = 1\n[friction]\n"
+                                             "mu_min = 0.3\nfr0 = -1\nmu_sat = 0.7\n")),
+      Catch::Contains("[friction] fr0") && Catch::Contains("-1"));
   CHECK_THROWS_WITH(read_calibration(write_tmp("miss.toml", "format = \"chute-calibration\"\n"
                                                             "format_version = 1\n[friction]\n"
                                                             "mu_min = 0.3\n")),

@@ -44,15 +44,17 @@ Result run_chute(const std::string& args) {
   std::filesystem::remove(err);
   return r;
 }
-bool has(const std::string& s, const std::string& sub) { return s.find(sub) != std::string::npos; }
+bool has(const std::string& s, const std::string& sub) {
+  return s.find(sub) != std::string::npos;
+}
 } // namespace
 
 TEST_CASE("predict --json: keys and status", "[continuum][cli]") {
   const Result r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --json");
   REQUIRE(r.rc == 0);
   for (const char* k : {"\"status\": \"steady\"", "\"V_L\":", "\"V_b\":", "\"V_w\":", "\"Fr_b\":",
-                        "\"Fr_w\":", "\"mu_b\":", "\"mu_w\":", "\"lambda\":", "\"relaxation_time\":",
-                        "\"notes\":", "hydrostatic default"})
+                        "\"Fr_w\":", "\"mu_b\":", "\"mu_w\":", "\"lambda\":",
+                        "\"relaxation_time\":", "\"notes\":", "hydrostatic default"})
     CHECK(has(r.out, k));
   CHECK_FALSE(has(r.out, "limiting_angle_deg"));
 
@@ -65,16 +67,34 @@ TEST_CASE("predict --json: keys and status", "[continuum][cli]") {
   const Result stop = run_chute("predict --calib paper --holdup 6 --angle-deg 10 --json");
   CHECK(has(stop.out, "\"status\": \"arrested\""));
 
-  const Result per = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --json");
+  const Result per =
+      run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --json");
   REQUIRE(per.rc == 0);
   CHECK(has(per.out, "\"width\": \"periodic\""));
   CHECK(has(per.out, "\"mu_w\": null"));
   CHECK(has(per.out, "\"lambda\": 0,"));
 
-  const Result tr = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --model transverse --json");
+  const Result tr =
+      run_chute("predict --calib paper --holdup 6 --angle-deg 25 --model transverse --json");
   REQUIRE(tr.rc == 0);
   CHECK(has(tr.out, "\"model\": \"transverse\""));
   CHECK(has(tr.out, "\"profile\": {\"y\": ["));
+}
+
+TEST_CASE("predict with a calibration file: defaults used are stated", "[continuum][cli]") {
+  const auto path = tmp_dir() / ("calib_" + std::to_string(getpid()) + ".toml");
+  std::ofstream(path) << "format = \"chute-calibration\"\nformat_version = 1\n"
+                         "[friction]\nmu_min = 0.22\nfr0 = 5.46\nmu_sat = 0.593\n";
+  const Result r =
+      run_chute("predict --calib " + path.string() + " --holdup 6 --angle-deg 25 --json");
+  REQUIRE(r.rc == 0);
+  CHECK(has(r.out, "boundary_velocity: absent"));
+  CHECK(has(r.out, "wall_load: hydrostatic default"));
+  // Same closures as the paper set: the same V_L.
+  const Result p = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --json");
+  const auto v = [](const std::string& s) { return s.substr(s.find("\"V_L\""), 30); };
+  CHECK(v(r.out) == v(p.out));
+  std::filesystem::remove(path);
 }
 
 TEST_CASE("predict: bad input exits 2 naming the key and range", "[continuum][cli]") {
@@ -99,7 +119,8 @@ TEST_CASE("predict: bad input exits 2 naming the key and range", "[continuum][cl
   CHECK(has(r.err, "a:b:n"));
   r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --model kinetic");
   CHECK(r.rc == 2);
-  r = run_chute("predict --calib paper --holdup 6 --angle-deg 25 --width periodic --model transverse");
+  r = run_chute(
+      "predict --calib paper --holdup 6 --angle-deg 25 --width periodic --model transverse");
   CHECK(r.rc == 2);
   CHECK(has(r.err, "side walls"));
   CHECK(run_chute("predict --help").rc == 0);
@@ -112,7 +133,8 @@ TEST_CASE("predict grid: table, phase map and JSON", "[continuum][cli]") {
   CHECK(has(r.out, "phase map"));
   CHECK(has(r.out, "H       4 | ASSSSRR"));
   CHECK(has(r.out, "H      12 | AASSSSR"));
-  const Result j = run_chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7 --json");
+  const Result j =
+      run_chute("predict --calib paper --holdup-grid 4:12:3 --angle-grid-deg 10:40:7 --json");
   REQUIRE(j.rc == 0);
   size_t count = 0;
   for (size_t pos = 0; (pos = j.out.find("\"status\":", pos)) != std::string::npos; ++pos) ++count;

@@ -46,7 +46,8 @@ const Metric* find(const RunComparison& r, const std::string& key) {
 }
 } // namespace
 
-TEST_CASE("compare: a run made from the model passes, a perturbed one fails", "[continuum][compare]") {
+TEST_CASE("compare: a run made from the model passes, a perturbed one fails",
+          "[continuum][compare]") {
   const Calibration c = paper_calibration();
   CompareOptions opt;
   RunSummary s = synthetic(c, 6.0, 25.0, 68.0, true);
@@ -78,7 +79,8 @@ TEST_CASE("compare: a perturbed profile fails on its RMS difference", "[continuu
   CHECK_THAT(find(r, "profile_vx_y")->rel_error, Catch::Matchers::WithinRel(1.0, 1e-3));
 }
 
-TEST_CASE("compare: non-steady skipped, model runaway fails with the limit", "[continuum][compare]") {
+TEST_CASE("compare: non-steady skipped, model runaway fails with the limit",
+          "[continuum][compare]") {
   const Calibration c = paper_calibration();
   RunSummary s = synthetic(c, 6.0, 25.0, 68.0, false);
   s.steady = false;

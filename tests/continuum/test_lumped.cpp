@@ -132,7 +132,8 @@ TEST_CASE("hard cases end with the right status and no NaN", "[continuum][lumped
   }
 }
 
-TEST_CASE("paper calibration: V_L near the paper's scaling law at 22-27 deg", "[continuum][lumped]") {
+TEST_CASE("paper calibration: V_L near the paper's scaling law at 22-27 deg",
+          "[continuum][lumped]") {
   const Calibration c = paper_calibration();
   double worst = 0.0;
   for (double h : {4.0, 6.0, 8.0, 10.0, 12.0}) {
@@ -185,4 +186,16 @@ TEST_CASE("scene validation names the value and range", "[continuum][lumped]") {
   CHECK_THROWS_WITH(predict_lumped(c, {6.0, rad(95.0), 68.0}),
                     Catch::Contains("angle_deg") && Catch::Contains("(-90, 90)"));
   CHECK_THROWS_AS(predict_lumped(c, {6.0, rad(20.0), -3.0}), chute::InputError);
+}
+
+TEST_CASE("SUNDIALS failures are reported with their flag names", "[continuum][lumped]") {
+  const Calibration c = paper_calibration();
+  LumpedOptions o;
+  o.max_steps = 3; // CVODE cannot reach the first output time
+  CHECK_THROWS_WITH(predict_lumped(c, {6.0, rad(25.0), 68.0}, o),
+                    Catch::Contains("CV_TOO_MUCH_WORK") && Catch::Contains("CVode"));
+  o = {};
+  o.rtol = -1.0; // rejected by CVodeSStolerances
+  CHECK_THROWS_WITH(predict_lumped(c, {6.0, rad(25.0), 68.0}, o),
+                    Catch::Contains("CVodeSStolerances") && Catch::Contains("CV_ILL_INPUT"));
 }

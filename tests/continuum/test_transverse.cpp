@@ -20,7 +20,8 @@ bool all_finite(const std::vector<double>& v) {
 }
 } // namespace
 
-TEST_CASE("transverse analytic band Jacobian matches finite differences", "[continuum][transverse]") {
+TEST_CASE("transverse analytic band Jacobian matches finite differences",
+          "[continuum][transverse]") {
   Calibration c = paper_calibration();
   c.rheology.shear_rate_reg = 0.05; // resolve the regularised region with the FD step
   const TransverseModel m(c, {6.0, rad(27.0), 20.0}, 10, 1e-3);
@@ -90,7 +91,8 @@ TEST_CASE("transverse manufactured solution converges at second order", "[contin
     CHECK(order < 2.3);
   }
   WARN("manufactured solution max errors (10..160 cells): " << errors[0] << " " << errors[1] << " "
-       << errors[2] << " " << errors[3] << " " << errors[4]);
+                                                            << errors[2] << " " << errors[3] << " "
+                                                            << errors[4]);
 }
 
 TEST_CASE("transverse reduces to the lumped model in the plug limit", "[continuum][transverse]") {
@@ -112,7 +114,8 @@ TEST_CASE("transverse reduces to the lumped model in the plug limit", "[continuu
   CHECK(std::abs(t.balance_residual) < 1e-6);
 }
 
-TEST_CASE("transverse paper case: plug core, sheared walls, steady", "[continuum][transverse][hard]") {
+TEST_CASE("transverse paper case: plug core, sheared walls, steady",
+          "[continuum][transverse][hard]") {
   const Calibration c = paper_calibration();
   const Scene s{6.0, rad(25.0), 68.0};
   const Prediction p = predict_transverse(c, s);
@@ -139,7 +142,8 @@ TEST_CASE("transverse paper case: plug core, sheared walls, steady", "[continuum
   CHECK_THAT(p.V_L, WithinRel(predict_lumped(c, s).V_L, 0.1));
 }
 
-TEST_CASE("transverse on fine grids (stiff) converges and stays finite", "[continuum][transverse][hard]") {
+TEST_CASE("transverse on fine grids (stiff) converges and stays finite",
+          "[continuum][transverse][hard]") {
   const Calibration c = paper_calibration();
   const Scene s{6.0, rad(27.0), 68.0};
   TransverseOptions o;
@@ -185,5 +189,13 @@ TEST_CASE("transverse hard cases: arrest, runaway, 60 deg, small and large H",
 }
 
 TEST_CASE("transverse needs side walls", "[continuum][transverse]") {
-  CHECK_THROWS_AS(predict_transverse(paper_calibration(), {6.0, rad(25.0), kNaN}), chute::InputError);
+  CHECK_THROWS_AS(predict_transverse(paper_calibration(), {6.0, rad(25.0), kNaN}),
+                  chute::InputError);
+}
+
+TEST_CASE("transverse: CVODE failures carry the flag name", "[continuum][transverse]") {
+  TransverseOptions o;
+  o.max_steps = 2;
+  CHECK_THROWS_WITH(predict_transverse(paper_calibration(), {6.0, rad(25.0), 68.0}, o),
+                    Catch::Contains("CV_TOO_MUCH_WORK"));
 }

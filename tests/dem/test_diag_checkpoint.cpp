@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <chrono>
 #include <random>
+
+#include "chute/dem/diagnostics/coarse_graining.hpp"
 
 #include "chute/dem/diagnostics/h5io.hpp"
 #include "chute/dem/units.hpp"
@@ -116,7 +119,7 @@ TEST_CASE("diag: a run file with fields for the notebook", "[diag]") {
   sum.state = "finished";
   sum.steady = true;
   sum.duration = sim->time();
-  sum.holdup = s.holdup;
+  sum.holdup = static_cast<double>(sim->particles().size()) * kPi / 6.0 / (s.length * s.width);
   sum.angle_deg = s.angle_deg();
   sum.length = s.length;
   sum.width = s.width;
@@ -130,4 +133,39 @@ TEST_CASE("diag: a run file with fields for the notebook", "[diag]") {
   CHECK(back.profiles.count("phi_z") == 1);
   CHECK(back.has("mu_b"));
   if (!env) std::filesystem::remove(path);
+}
+
+TEST_CASE("diag: cost of one sample at the paper's geometry (prints, asserts nothing on time)",
+          "[.][diag_bench]") {
+  const Scene s = diag_scene({"contact.stiffness=2e5"}); // L 20, W 68, H 6: N = 15585
+  auto sim = make_sim(s, make_initial_packing(s));
+  sim->run(200);
+  Diagnostics d(s);
+  using clock = std::chrono::steady_clock;
+  double t_step = 0, t_rec = 0, t_sample = 0;
+  const int n = 10;
+  for (int k = 0; k < n; ++k) {
+    auto t0 = clock::now();
+    sim->step();
+    auto t1 = clock::now();
+    StepTally t;
+    std::vector<ContactRecord> rec;
+    sim->step(&t, &rec);
+    auto t2 = clock::now();
+    d.sample(*sim, t, &rec);
+    auto t3 = clock::now();
+    t_step += std::chrono::duration<double>(t1 - t0).count();
+    t_rec += std::chrono::duration<double>(t2 - t1).count();
+    t_sample += std::chrono::duration<double>(t3 - t2).count();
+  }
+  auto t0 = clock::now();
+  chute::runfile::RunSummary sum;
+  d.finalize(*sim, sum);
+  const double t_fin = std::chrono::duration<double>(clock::now() - t0).count();
+  WARN("N = " << sim->particles().size() << ", grid " << diag::make_grid(s).y.n << " x "
+              << diag::make_grid(s).z.n << ": plain step " << 1e3 * t_step / n
+              << " ms, measured step with records " << 1e3 * t_rec / n << " ms, sample() "
+              << 1e3 * t_sample / n << " ms, finalize " << 1e3 * t_fin << " ms, steps per sample "
+              << s.sample_interval / sim->dt());
+  CHECK(d.sample_count() == static_cast<std::size_t>(n));
 }

@@ -15,7 +15,8 @@ namespace h5 = chute::dem::h5;
 namespace {
 fs::path make_run(const fs::path& dir) {
   const fs::path out = dir / "good.h5";
-  REQUIRE(test::run_cli(test::with_sets({"dem", "run", "-o", out.string(), "--quiet"}, test::tiny_channel(0.3)),
+  REQUIRE(test::run_cli(test::with_sets({"dem", "run", "-o", out.string(), "--quiet"},
+                                        test::tiny_channel(0.3)),
                         dir) == 0);
   return out;
 }
@@ -30,9 +31,10 @@ TEST_CASE("dem info: a good run file, text and JSON", "[dem][run][info]") {
   const fs::path good = make_run(dir);
   std::string out;
   REQUIRE(test::run_cli({"dem", "info", good.string(), "--json"}, dir, &out) == 0);
-  for (const char* key : {"\"state\": \"finished\"", "\"steady\": false", "\"regime\": \"not steady\"",
-                          "\"holdup\": 1", "\"angle_deg\": 27", "\"V_L\": ", "\"V_L_stderr\": ",
-                          "\"duration\": ", "\"width\": 6", "\"scene\": "}) {
+  for (const char* key :
+       {"\"state\": \"finished\"", "\"steady\": false", "\"regime\": \"not steady\"",
+        "\"holdup\": 1", "\"angle_deg\": 27",
+        "\"V_L\": ", "\"V_L_stderr\": ", "\"duration\": ", "\"width\": 6", "\"scene\": "}) {
     INFO(key << " in " << out);
     CHECK(out.find(key) != std::string::npos);
   }

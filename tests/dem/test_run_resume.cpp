@@ -30,7 +30,8 @@ dem::RunControl quiet_control() {
   return c;
 }
 
-template <class T> std::vector<T> dataset(const fs::path& file, const std::string& name) {
+template <class T>
+std::vector<T> dataset(const fs::path& file, const std::string& name) {
   h5::Quiet q;
   auto f = h5::open_file(file.string(), false);
   return h5::read<T>(f.id(), name);
@@ -38,7 +39,8 @@ template <class T> std::vector<T> dataset(const fs::path& file, const std::strin
 
 // Exact equality of two double arrays, NaN-safe (bitwise).
 bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
 std::vector<std::string> resume_scene() {
@@ -76,18 +78,20 @@ TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem
   REQUIRE(rc.state == "finished");
   CHECK(rc.step == ra.step);
 
-  for (const char* name : {"checkpoint/x", "checkpoint/v", "checkpoint/w", "checkpoint/f", "checkpoint/t",
-                           "checkpoint/list/history", "checkpoint/wall_history_0", "checkpoint/wall_history_1",
-                           "particles/all/position/value", "particles/all/velocity/value",
-                           "particles/all/omega/value", "particles/all/position/time",
-                           "observables/V_L/value", "observables/kinetic_energy/value",
-                           "observables/force_base/value", "observables/force_wall_low/value",
-                           "checkpoint/driver/vl_samples"}) {
+  for (const char* name :
+       {"checkpoint/x", "checkpoint/v", "checkpoint/w", "checkpoint/f", "checkpoint/t",
+        "checkpoint/list/history", "checkpoint/wall_history_0", "checkpoint/wall_history_1",
+        "particles/all/position/value", "particles/all/velocity/value", "particles/all/omega/value",
+        "particles/all/position/time", "observables/V_L/value", "observables/kinetic_energy/value",
+        "observables/force_base/value", "observables/force_wall_low/value",
+        "checkpoint/driver/vl_samples"}) {
     INFO(name);
     CHECK(bitwise_equal(dataset<double>(a, name), dataset<double>(b, name)));
   }
-  CHECK(dataset<std::int32_t>(a, "checkpoint/img_x") == dataset<std::int32_t>(b, "checkpoint/img_x"));
-  CHECK(dataset<std::uint32_t>(a, "checkpoint/list/j") == dataset<std::uint32_t>(b, "checkpoint/list/j"));
+  CHECK(dataset<std::int32_t>(a, "checkpoint/img_x") ==
+        dataset<std::int32_t>(b, "checkpoint/img_x"));
+  CHECK(dataset<std::uint32_t>(a, "checkpoint/list/j") ==
+        dataset<std::uint32_t>(b, "checkpoint/list/j"));
   const auto sa = runfile::read_run_summary(a.string()), sb = runfile::read_run_summary(b.string());
   CHECK(sa.value("V_L") == sb.value("V_L"));
   CHECK(sa.stderr_of("V_L") == sb.stderr_of("V_L"));
@@ -96,7 +100,8 @@ TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem
   CHECK(dataset<double>(a, "particles/all/position/time").size() == 7);
 }
 
-TEST_CASE("resume refuses a finished run, a scene override and a foreign file", "[dem][run][resume]") {
+TEST_CASE("resume refuses a finished run, a scene override and a foreign file",
+          "[dem][run][resume]") {
   const fs::path dir = test::scratch("resume_refuse");
   const fs::path a = dir / "a.h5";
   dem::run_scene(options(a, test::tiny_channel(0.2)), quiet_control());
@@ -121,9 +126,10 @@ TEST_CASE("until_steady: a settling pile is steady, then averaged over run.avera
           "[dem][run][steady]") {
   const fs::path dir = test::scratch("until_steady");
   auto sets = test::tiny_channel(1);
-  for (const char* s : {"geometry.angle_deg=0", "run.mode=\"until_steady\"", "run.steady_window=1.0",
-                        "run.steady_tolerance=0.05", "run.average_window=0.5", "run.max_duration=30",
-                        "output.series_interval=0.05", "initial.speed=0.1"})
+  for (const char* s :
+       {"geometry.angle_deg=0", "run.mode=\"until_steady\"", "run.steady_window=1.0",
+        "run.steady_tolerance=0.05", "run.average_window=0.5", "run.max_duration=30",
+        "output.series_interval=0.05", "initial.speed=0.1"})
     sets.push_back(s);
   const auto r = dem::run_scene(options(dir / "s.h5", sets), quiet_control());
   REQUIRE(r.state == "steady");
@@ -142,8 +148,8 @@ TEST_CASE("until_steady: not steady by the cap is averaged anyway and marked not
           "[dem][run][steady]") {
   const fs::path dir = test::scratch("not_steady");
   auto sets = test::tiny_channel(1);
-  for (const char* s : {"run.mode=\"until_steady\"", "run.steady_window=100", "run.average_window=0.4",
-                        "run.max_duration=1.0"})
+  for (const char* s : {"run.mode=\"until_steady\"", "run.steady_window=100",
+                        "run.average_window=0.4", "run.max_duration=1.0"})
     sets.push_back(s);
   const auto r = dem::run_scene(options(dir / "n.h5", sets), quiet_control());
   CHECK(r.state == "finished");

@@ -14,12 +14,12 @@ using chute::test::operator+;
 namespace {
 std::vector<std::string> long_run(const fs::path& out) {
   // ~10 time units of a 69-grain channel (a few seconds), a checkpoint every 0.25.
-  return test::with_sets({"dem", "run", "-o", out.string(), "--progress-interval", "0.2"},
-                         test::tiny_channel(10) + std::vector<std::string>{"run.checkpoint_interval=0.25",
-                                                                           "output.snapshot_interval=0.5"});
+  return test::with_sets(
+      {"dem", "run", "-o", out.string(), "--progress-interval", "0.2"},
+      test::tiny_channel(10) +
+          std::vector<std::string>{"run.checkpoint_interval=0.25", "output.snapshot_interval=0.5"});
 }
 } // namespace
-
 
 TEST_CASE("SIGKILL at any moment leaves a readable, resumable run file", "[dem][run][signals]") {
   const fs::path dir = test::scratch("sigkill");
@@ -27,14 +27,16 @@ TEST_CASE("SIGKILL at any moment leaves a readable, resumable run file", "[dem][
   std::mt19937 rng(42);
   long long last = -1;
   for (int round = 0; round < 3; ++round) {
-    std::vector<std::string> args = round == 0 ? long_run(out)
-                                               : std::vector<std::string>{"dem", "run", "--resume", out.string(),
-                                                                          "--progress-interval", "0.2"};
+    std::vector<std::string> args =
+        round == 0 ? long_run(out)
+                   : std::vector<std::string>{
+                         "dem", "run", "--resume", out.string(), "--progress-interval", "0.2"};
     const pid_t pid = test::spawn(args, dir / ("run" + std::to_string(round) + ".log"));
     const long long seen = test::wait_for_checkpoint(out, last);
     REQUIRE(seen > last); // it has checkpointed (again) at least once
     // Kill at a random moment within a checkpoint period, so some kills land mid-write.
-    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 60000)(rng)));
+    std::this_thread::sleep_for(
+        std::chrono::microseconds(std::uniform_int_distribution<int>(0, 60000)(rng)));
     ::kill(pid, SIGKILL);
     CHECK(test::wait_code(pid) == 128 + SIGKILL);
     std::string info;
@@ -58,7 +60,8 @@ TEST_CASE("SIGKILL at any moment leaves a readable, resumable run file", "[dem][
   CHECK(fs::exists(dir / "k.xmf"));
 }
 
-TEST_CASE("SIGTERM checkpoints and exits 143; the run then resumes to the end", "[dem][run][signals]") {
+TEST_CASE("SIGTERM checkpoints and exits 143; the run then resumes to the end",
+          "[dem][run][signals]") {
   const fs::path dir = test::scratch("sigterm");
   const fs::path out = dir / "t.h5";
   const pid_t pid = test::spawn(long_run(out), dir / "run.log");

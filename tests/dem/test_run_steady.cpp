@@ -27,7 +27,8 @@ struct Series {
 
 // Feeds the detector sample by sample, as the driver does; returns the first steady time or -1.
 template <class V, class E>
-double first_steady(V vfun, E efun, double dt, double t_max, const SteadyCriterion& c, Series* out = nullptr) {
+double first_steady(V vfun, E efun, double dt, double t_max, const SteadyCriterion& c,
+                    Series* out = nullptr) {
   Series s;
   for (double t = dt; t <= t_max + 1e-9; t += dt) {
     s.t.push_back(t);
@@ -48,12 +49,14 @@ TEST_CASE("steady detector: an exponential approach with noise is detected once 
           "[dem][run][steady]") {
   const double tau = 20, v_inf = 10, e_inf = 50, sigma = 0.05;
   SteadyCriterion c;
-  c.window = 100;   // the documented requirement: window well above the relaxation time
+  c.window = 100; // the documented requirement: window well above the relaxation time
   c.tolerance = 0.01;
   for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     Noise nv(seed), ne(seed + 100);
     auto v = [&](double t) { return v_inf * (1 - std::exp(-t / tau)) + sigma * nv.normal(); };
-    auto e = [&](double t) { return e_inf * (1 - std::exp(-t / (0.5 * tau))) + 5 * sigma * ne.normal(); };
+    auto e = [&](double t) {
+      return e_inf * (1 - std::exp(-t / (0.5 * tau))) + 5 * sigma * ne.normal();
+    };
     Series s;
     const double ts = first_steady(v, e, 0.5, 2000, c, &s);
     INFO("seed " << seed << ", detected at t = " << ts);

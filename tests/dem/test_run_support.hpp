@@ -28,13 +28,15 @@ inline std::vector<std::string> tiny_channel(double duration) {
 
 /// A fresh scratch directory per test (removed and recreated).
 inline fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("chute_test_run_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path d =
+      fs::temp_directory_path() / ("chute_test_run_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
 }
 
-inline std::vector<std::string> with_sets(std::vector<std::string> args, const std::vector<std::string>& sets) {
+inline std::vector<std::string> with_sets(std::vector<std::string> args,
+                                          const std::vector<std::string>& sets) {
   for (const auto& s : sets) {
     args.push_back("--set");
     args.push_back(s);
@@ -80,7 +82,8 @@ inline std::string slurp(const fs::path& p) {
 }
 
 /// Runs the binary to completion; returns the exit code and puts its output in `out`.
-inline int run_cli(const std::vector<std::string>& args, const fs::path& dir, std::string* out = nullptr) {
+inline int run_cli(const std::vector<std::string>& args, const fs::path& dir,
+                   std::string* out = nullptr) {
   static int n = 0;
   const fs::path log = dir / ("cli_" + std::to_string(n++) + ".log");
   const int rc = wait_code(spawn(args, log));

@@ -35,8 +35,9 @@ TripInfo read_trip(const fs::path& file) {
   return t;
 }
 
-// Runs in process with a hook that damages grain `grain` at step 50.
-TripInfo trip_with(const fs::path& out, std::function<void(dem::Particles&)> damage, std::int64_t* id) {
+// Runs in process with a hook that damages grain 7 at step 64 (a tripwire check step).
+TripInfo trip_with(const fs::path& out, std::function<void(dem::Particles&)> damage,
+                   std::int64_t* id) {
   dem::RunOptions o;
   o.output = out.string();
   o.overrides = test::tiny_channel(1);
@@ -44,7 +45,7 @@ TripInfo trip_with(const fs::path& out, std::function<void(dem::Particles&)> dam
   dem::RunControl c;
   c.handle_signals = false;
   c.after_step = [&](dem::Simulation& sim, std::uint64_t step) {
-    if (step == 50) {
+    if (step == 64) {
       damage(sim.particles_mut());
       *id = sim.particles().id[7];
     }
@@ -59,9 +60,10 @@ TripInfo trip_with(const fs::path& out, std::function<void(dem::Particles&)> dam
 TEST_CASE("tripwire: a NaN velocity", "[dem][run][tripwire]") {
   const fs::path dir = test::scratch("trip_nan");
   std::int64_t id = -1;
-  const auto t = trip_with(dir / "nan.h5", [](dem::Particles& p) { p.v[7].x = std::nan(""); }, &id);
+  const auto t = trip_with(
+      dir / "nan.h5", [](dem::Particles& p) { p.v[7].x = std::nan(""); }, &id);
   CHECK(t.reason == "nan");
-  CHECK(t.checkpoint_step == 50);
+  CHECK(t.checkpoint_step == 64);
   REQUIRE(t.ids.size() == 1);
   CHECK(t.ids[0] == id);
 }
@@ -69,13 +71,16 @@ TEST_CASE("tripwire: a NaN velocity", "[dem][run][tripwire]") {
 TEST_CASE("tripwire: a grain behind a side wall and behind the base", "[dem][run][tripwire]") {
   const fs::path dir = test::scratch("trip_wall");
   std::int64_t id = -1;
-  auto t = trip_with(dir / "wall.h5", [](dem::Particles& p) { p.x[7].y = -0.3; }, &id);
+  auto t = trip_with(
+      dir / "wall.h5", [](dem::Particles& p) { p.x[7].y = -0.3; }, &id);
   CHECK(t.reason == "behind_wall");
   REQUIRE(t.ids.size() == 1);
   CHECK(t.ids[0] == id);
-  t = trip_with(dir / "wall_high.h5", [](dem::Particles& p) { p.x[7].y = 6.2; }, &id);
+  t = trip_with(
+      dir / "wall_high.h5", [](dem::Particles& p) { p.x[7].y = 6.2; }, &id);
   CHECK(t.reason == "behind_wall");
-  t = trip_with(dir / "base.h5", [](dem::Particles& p) { p.x[7].z = -0.1; }, &id);
+  t = trip_with(
+      dir / "base.h5", [](dem::Particles& p) { p.x[7].z = -0.1; }, &id);
   CHECK(t.reason == "behind_wall");
   CHECK(t.message.find("behind the base") != std::string::npos);
 }
@@ -87,9 +92,11 @@ TEST_CASE("tripwire: overlap and speed limits stop the binary with exit 1 and a 
     // Impacts at ~0.5 sqrt(gD) overlap by ~1e-3 D (v / omega_0): far above 1e-4.
     std::string log;
     const fs::path out = dir / "overlap.h5";
-    const int rc = test::run_cli(test::with_sets({"dem", "run", "-o", out.string(), "--quiet"},
-                                                 test::tiny_channel(2) + std::vector<std::string>{"limits.max_overlap=1e-4"}),
-                                 dir, &log);
+    const int rc =
+        test::run_cli(test::with_sets({"dem", "run", "-o", out.string(), "--quiet"},
+                                      test::tiny_channel(2) +
+                                          std::vector<std::string>{"limits.max_overlap=1e-4"}),
+                      dir, &log);
     INFO(log);
     CHECK(rc == 1);
     CHECK(log.find("tripwire (overlap)") != std::string::npos);
@@ -105,7 +112,8 @@ TEST_CASE("tripwire: overlap and speed limits stop the binary with exit 1 and a 
     const fs::path out = dir / "speed.h5";
     const int rc = test::run_cli(
         test::with_sets({"dem", "run", "-o", out.string(), "--quiet"},
-                        test::tiny_channel(5) + std::vector<std::string>{"geometry.angle_deg=60", "initial.speed=0.1",
+                        test::tiny_channel(5) + std::vector<std::string>{"geometry.angle_deg=60",
+                                                                         "initial.speed=0.1",
                                                                          "limits.max_speed=1.5"}),
         dir, &log);
     INFO(log);

@@ -23,7 +23,7 @@ struct GridRequest {
 };
 
 struct GridResult {
-  std::vector<Prediction> points; // holdup-major: points[i * n_angles + j]
+  std::vector<Prediction> points;     // holdup-major: points[i * n_angles + j]
   std::vector<double> limiting_angle; // per holdup (rad; NaN: none below 89.9 deg)
 };
 

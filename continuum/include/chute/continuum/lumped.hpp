@@ -61,7 +61,7 @@ struct BalanceScan {
 BalanceScan scan_balance(const LumpedModel& model, double froude_cap) noexcept;
 
 /// The runaway limit for the scene's H and W: the smallest theta with no steady state, by
-/// bisection on the algebraic balance (to 1e-10 rad). NaN when the flow never runs away below
+/// bisection on the algebraic balance (to 1e-9 rad). NaN when the flow never runs away below
 /// 89.9 deg (e.g. a wall load growing with Fr).
 double limiting_angle(const Calibration& calib, Scene scene, double froude_cap = 1e8);
 

@@ -49,14 +49,16 @@ public:
   double basal_friction(double u) const noexcept;   // mu_b(Fr_b(u)) r(u)
   double basal_source(double u) const noexcept;     // H [sin - cos mu_b r]
   double basal_source_du(double u) const noexcept;
-  double shear_stress(double s) const noexcept;     // T(s)
+  double shear_stress(double s) const noexcept; // T(s)
   double shear_stress_ds(double s) const noexcept;
-  double wall_friction(double u) const noexcept;    // mu_w(u / sqrt(H cos)) r(u)
+  double wall_friction(double u) const noexcept;          // mu_w(u / sqrt(H cos)) r(u)
   double wall_normal_force(double lambda) const noexcept; // N_w
-  double wall_stress(double u, double lambda) const noexcept { return wall_normal_force(lambda) * wall_friction(u); }
+  double wall_stress(double u, double lambda) const noexcept {
+    return wall_normal_force(lambda) * wall_friction(u);
+  }
   double wall_stress_du(double u, double lambda) const noexcept;
-  double lambda(double mean_u) const noexcept;      // WallLoad(H, W, Fr_L)
-  double mean(const double* u) const noexcept;      // width average (trapezoid)
+  double lambda(double mean_u) const noexcept; // WallLoad(H, W, Fr_L)
+  double mean(const double* u) const noexcept; // width average (trapezoid)
 
   /// du/dt for all nodes.
   void rhs(double t, const double* u, double* dudt) const noexcept;

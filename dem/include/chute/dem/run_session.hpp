@@ -21,10 +21,10 @@
 namespace chute::dem {
 
 struct RunControl {
-  double progress_interval_s = -1;   ///< < 0: the scene's run.progress_interval
-  bool overwrite = false;            ///< replace an existing output file
-  double stop_after_time = -1;       ///< >= 0: act as on SIGTERM once t >= this (tests, --stop-after)
-  bool handle_signals = true;        ///< install SIGINT/SIGTERM handlers for the run
+  double progress_interval_s = -1; ///< < 0: the scene's run.progress_interval
+  bool overwrite = false;          ///< replace an existing output file
+  double stop_after_time = -1;     ///< >= 0: act as on SIGTERM once t >= this (tests, --stop-after)
+  bool handle_signals = true;      ///< install SIGINT/SIGTERM handlers for the run
   /// Test hook, called after every step before the tripwires (e.g. inject a NaN).
   std::function<void(Simulation&, std::uint64_t step)> after_step;
 };
@@ -34,13 +34,13 @@ struct RunOutcome {
   bool steady = false;
   double steady_since = 0, time = 0;
   std::uint64_t step = 0;
-  int interrupted_by = 0;  ///< signal number, -1 for stop_after_time, 0 when not interrupted
+  int interrupted_by = 0; ///< signal number, -1 for stop_after_time, 0 when not interrupted
   double v_l = 0, v_l_stderr = 0;
   std::size_t checkpoints = 0;
   double checkpoint_seconds = 0; ///< wall time spent writing checkpoints (this process)
   double last_file_bytes = 0;
-  double wall_seconds = 0;       ///< wall time of this process's stepping loop
-  double output_seconds = 0;     ///< wall time of series/snapshot/tally output (this process)
+  double wall_seconds = 0;   ///< wall time of this process's stepping loop
+  double output_seconds = 0; ///< wall time of series/snapshot/tally output (this process)
 };
 
 /// Runs (or resumes) a scene. Throws InputError (bad input) or RunError (tripwire, I/O).

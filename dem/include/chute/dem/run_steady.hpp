@@ -25,9 +25,9 @@
 namespace chute::dem {
 
 struct SteadyCriterion {
-  double window = 100.0;    ///< W [time]
-  double tolerance = 0.01;  ///< tol (relative)
-  double confidence = 2.0;  ///< standard errors added to the drift
+  double window = 100.0;        ///< W [time]
+  double tolerance = 0.01;      ///< tol (relative)
+  double confidence = 2.0;      ///< standard errors added to the drift
   std::size_t min_samples = 16; ///< per window; fewer: never steady
 };
 

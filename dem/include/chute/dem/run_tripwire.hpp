@@ -1,9 +1,10 @@
 #pragma once
 // Tripwires between steps: cheap checks that stop a run which has gone wrong before it writes
 // nonsense for hours. The per-grain checks (NaN/inf, a centre behind the base z < 0 or behind a
-// side wall y < 0, y > W, a speed above limits.max_speed) are one fused pass over x and v, run
-// after every step (a few per cent of a step); the overlap check (limits.max_overlap) needs a
-// measuring step and runs on every step that has a StepTally.
+// side wall y < 0, y > W, a speed above limits.max_speed) are one fused pass over x, v and w,
+// run before the first step and after every 8th step (~1 % of the stepping cost); the overlap
+// check (limits.max_overlap) needs a measuring step and runs on every step that has a StepTally
+// (series and sample steps, and every 64th step).
 #include <cstdint>
 #include <string>
 #include <vector>

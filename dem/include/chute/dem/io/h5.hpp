@@ -54,11 +54,11 @@ private:
   void* data_ = nullptr;
 };
 
-Handle create_file(const std::string& path);                  // truncates
-Handle open_file(const std::string& path, bool writable);     // throws InputError
-Handle create_group(hid_t parent, const std::string& name);   // also intermediate groups
-Handle open_group(hid_t parent, const std::string& name);     // throws InputError
-bool exists(hid_t parent, const std::string& path);           // every link on the path
+Handle create_file(const std::string& path);                // truncates
+Handle open_file(const std::string& path, bool writable);   // throws InputError
+Handle create_group(hid_t parent, const std::string& name); // also intermediate groups
+Handle open_group(hid_t parent, const std::string& name);   // throws InputError
+bool exists(hid_t parent, const std::string& path);         // every link on the path
 
 // Attributes (replaced when present).
 void attr(hid_t obj, const char* name, double v);
@@ -66,16 +66,25 @@ void attr(hid_t obj, const char* name, long long v);
 void attr(hid_t obj, const char* name, const std::string& s);
 void attr(hid_t obj, const char* name, const std::vector<double>& v);
 void attr(hid_t obj, const char* name, const std::vector<std::string>& v);
-inline void attr(hid_t obj, const char* name, const char* s) { attr(obj, name, std::string(s)); }
-inline void attr(hid_t obj, const char* name, int v) { attr(obj, name, static_cast<long long>(v)); }
-inline void attr(hid_t obj, const char* name, std::uint64_t v) { attr(obj, name, static_cast<long long>(v)); }
-inline void attr(hid_t obj, const char* name, bool v) { attr(obj, name, static_cast<long long>(v)); }
+inline void attr(hid_t obj, const char* name, const char* s) {
+  attr(obj, name, std::string(s));
+}
+inline void attr(hid_t obj, const char* name, int v) {
+  attr(obj, name, static_cast<long long>(v));
+}
+inline void attr(hid_t obj, const char* name, std::uint64_t v) {
+  attr(obj, name, static_cast<long long>(v));
+}
+inline void attr(hid_t obj, const char* name, bool v) {
+  attr(obj, name, static_cast<long long>(v));
+}
 bool read_attr(hid_t obj, const char* name, double& v);
 bool read_attr(hid_t obj, const char* name, long long& v);
 bool read_attr(hid_t obj, const char* name, std::string& s);
 
 /// Map from C++ element types to HDF5 native types.
-template <class T> hid_t native_type();
+template <class T>
+hid_t native_type();
 
 /// Writes a whole dataset of shape `dims` (row-major); zero-sized shapes are allowed.
 template <class T>
