@@ -234,7 +234,7 @@ void Driver::setup_fresh() {
     throw InputError("output file '" + path_ + "' exists; continue it with --resume " + path_ +
                      ", or replace it with --overwrite");
   contacts_ = derive_contacts(*scene_);
-  sim_ = std::make_unique<Simulation>(*scene_, contacts_, make_initial_packing(*scene_));
+  sim_ = std::make_unique<Simulation>(*scene_, contacts_, initial_particles(*scene_));
   diag_ = std::make_unique<Diagnostics>(*scene_);
   schedule();
   const Scene& s = *scene_;

@@ -41,7 +41,7 @@ const std::vector<KeySpec>& schema() {
   static const std::vector<KeySpec> s = {
       {"geometry.length", Kind::Real, "20.0", 0, 1e6, true, false, {}, "channel length L (periodic along x) [D]"},
       {"geometry.width", Kind::RealOrPeriodic, "68.0", 0, 1e6, true, false, {}, "width W between the side walls [D], or \"periodic\" (no side walls)"},
-      {"geometry.y_period", Kind::Real, "20.0", 0, 1e6, true, false, {}, "period in y when geometry.width = \"periodic\" [D]"},
+      {"geometry.y_period", Kind::Real, "68.0", 0, 1e6, true, false, {}, "period in y when geometry.width = \"periodic\" [D]"},
       {"geometry.holdup", Kind::Real, "6.0", 0, 1e4, true, false, {}, "holdup H = N (pi/6)/(L W) [D]"},
       {"geometry.angle_deg", Kind::Real, "27.0", -90, 90, true, true, {}, "inclination theta [deg]; gravity g(sin th, 0, -cos th)"},
       {"grain.restitution", Kind::Real, "0.972", 0, 1, true, false, {}, "grain-grain normal restitution e_n"},
@@ -117,7 +117,7 @@ std::string range_text(const KeySpec& k) {
 std::string node_text(const toml::node& n) {
   std::ostringstream os;
   if (auto s = n.as_string()) os << '"' << s->get() << '"';
-  else if (auto t = n.as_table()) os << "a table";
+  else if (n.is_table()) os << "a table";
   else n.visit([&](auto&& v) { os << v; });
   return os.str();
 }

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "chute/common/error.hpp"
+#include "chute/dem/lammps_data.hpp"
 #include "chute/dem/units.hpp"
 #include "force_loop.hpp"
 
@@ -162,6 +163,30 @@ Particles make_initial_packing(const Scene& s) {
   mean *= 1.0 / static_cast<double>(p.size());
   if (p.size() > 1)
     for (auto& v : p.v) v -= mean;
+  return p;
+}
+
+} // namespace chute::dem
+
+namespace chute::dem {
+
+Particles initial_particles(const Scene& s) {
+  if (s.lammps_data.empty()) return make_initial_packing(s);
+  LammpsBox box;
+  Particles p = read_lammps_data(s.lammps_data, &box);
+  // The data file must describe this scene's channel: grains inside the walls, above the base.
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.x[i];
+    const bool inside_y = x.y >= 0.0 && x.y <= s.width; // walls, or one period in y
+    if (!(x.z >= 0.0) || !inside_y || !std::isfinite(x.x))
+      throw InputError(s.lammps_data + ": atom " + std::to_string(p.id[i]) + " at (" +
+                       std::to_string(x.x) + ", " + std::to_string(x.y) + ", " + std::to_string(x.z) +
+                       ") is outside the scene's channel (0 <= y <= W = " +
+                       std::to_string(s.width) + ", z >= 0)");
+  }
+  if (std::fabs((box.xhi - box.xlo) - s.length) > 1e-9 * s.length)
+    throw InputError(s.lammps_data + ": box length " + std::to_string(box.xhi - box.xlo) +
+                     " differs from geometry.length = " + std::to_string(s.length));
   return p;
 }
 

@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "chute/common/error.hpp"
+#include "chute/dem/lammps_data.hpp"
 #include "chute/dem/units.hpp"
 #include "test_helpers.hpp"
 
@@ -196,4 +198,29 @@ TEST_CASE("specialised force loops give the same physics as the general one", "[
     CHECK(a.particles().x[i].z == b.particles().x[i].z);
     CHECK(a.particles().v[i].y == b.particles().v[i].y);
   }
+}
+
+TEST_CASE("a scene started from a LAMMPS data file runs exactly as the packing it holds",
+          "[dem][lammps]") {
+  const auto s = test::scene(test::small_box(6, 2.0, 25));
+  auto p = dem::make_initial_packing(s);
+  for (std::size_t i = 0; i < p.size(); ++i) p.id[i] = static_cast<std::int64_t>(i) + 1; // LAMMPS ids
+  const std::string path = "test_initial_packing.data";
+  dem::write_lammps_data(path, p, dem::LammpsBox{0, s.length, 0, s.width, 0, 20});
+  const auto s2 = test::scene(test::small_box(6, 2.0, 25) +
+                              std::vector<std::string>{"initial.lammps_data=\"" + path + "\""});
+  auto a = make(s, p);
+  auto b = make(s2, dem::initial_particles(s2));
+  a.run(300);
+  b.run(300);
+  // Positions and velocities round-trip exactly (17 digits); the mass comes back as
+  // density * pi/6 * d^3, which may differ in the last bit, so trajectories agree to round-off.
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    CHECK(a.particles().x[i].x == Approx(b.particles().x[i].x).margin(1e-12));
+    CHECK(a.particles().v[i].z == Approx(b.particles().v[i].z).margin(1e-12));
+  }
+  // A packing that does not fit the scene's channel is refused.
+  const auto narrow = test::scene({"geometry.length=6", "geometry.width=3", "geometry.holdup=0.1",
+                                   "initial.lammps_data=\"" + path + "\""});
+  CHECK_THROWS_AS(dem::initial_particles(narrow), chute::InputError);
 }

@@ -104,5 +104,8 @@ private:
 
 /// Random, non-overlapping initial packing of N = 6 H L W / pi grains, reproducible from the seed.
 Particles make_initial_packing(const Scene& scene);
+/// The scene's initial grains: initial.lammps_data when given (checked against the channel),
+/// else make_initial_packing.
+Particles initial_particles(const Scene& scene);
 
 } // namespace chute::dem
