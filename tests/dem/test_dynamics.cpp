@@ -1,6 +1,7 @@
 // Whole-engine dynamics against closed forms and invariants.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/lammps_data.hpp"
@@ -205,7 +206,8 @@ TEST_CASE("a scene started from a LAMMPS data file runs exactly as the packing i
   const auto s = test::scene(test::small_box(6, 2.0, 25));
   auto p = dem::make_initial_packing(s);
   for (std::size_t i = 0; i < p.size(); ++i) p.id[i] = static_cast<std::int64_t>(i) + 1; // LAMMPS ids
-  const std::string path = "test_initial_packing.data";
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "chute_test_initial_packing.data").string();
   dem::write_lammps_data(path, p, dem::LammpsBox{0, s.length, 0, s.width, 0, 20});
   const auto s2 = test::scene(test::small_box(6, 2.0, 25) +
                               std::vector<std::string>{"initial.lammps_data=\"" + path + "\""});
