@@ -1,5 +1,7 @@
 #include "chute/calibration/output.hpp"
 
+#include "chute/common/json.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,44 +15,8 @@
 namespace chute::calibration {
 
 // ---------------------------------------------------------------- JSON
-std::string Json::quote(const std::string& s) {
-  std::string o = "\"";
-  for (unsigned char c : s) {
-    switch (c) {
-    case '"':
-      o += "\\\"";
-      break;
-    case '\\':
-      o += "\\\\";
-      break;
-    case '\n':
-      o += "\\n";
-      break;
-    case '\t':
-      o += "\\t";
-      break;
-    case '\r':
-      o += "\\r";
-      break;
-    default:
-      if (c < 0x20) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "\\u%04x", c);
-        o += buf;
-      } else {
-        o += char(c);
-      }
-    }
-  }
-  return o + "\"";
-}
-
-std::string Json::num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+std::string Json::quote(const std::string& s) { return json_string(s); }
+std::string Json::num(double v) { return json_number(v, 17); }
 
 void Json::sep(const std::string& key) {
   if (!first_.back()) out_ += ",";

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "chute/common/error.hpp"
+#include "chute/common/json.hpp"
 #include "chute/dem/collide.hpp"
 #include "chute/dem/run_driver.hpp"
 #include "chute/dem/scene.hpp"
@@ -16,13 +17,6 @@ namespace {
 
 dem::Scene scene_from(const std::string& path, const std::vector<std::string>& sets) {
   return path.empty() ? dem::default_scene(sets) : dem::load_scene_file(path, sets);
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(12) << v;
-  return os.str();
 }
 
 void add_collide(CLI::App& dem) {

@@ -27,6 +27,7 @@
 #include <toml++/toml.h>
 
 #include "chute/common/error.hpp"
+#include "chute/common/json.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
 #include "chute/dem/diagnostics/diagnostics.hpp"
@@ -881,44 +882,6 @@ RunOutcome Driver::run() {
   out_.step = sim_->step_count();
   out_.output_seconds = output_seconds_;
   return out_;
-}
-
-std::string json_string(const std::string& s) {
-  std::ostringstream os;
-  os << '"';
-  for (unsigned char c : s) {
-    switch (c) {
-    case '"':
-      os << "\\\"";
-      break;
-    case '\\':
-      os << "\\\\";
-      break;
-    case '\n':
-      os << "\\n";
-      break;
-    case '\t':
-      os << "\\t";
-      break;
-    case '\r':
-      os << "\\r";
-      break;
-    default:
-      if (c < 0x20)
-        os << "\\u" << std::hex << std::setw(4) << std::setfill('0') << int(c) << std::dec;
-      else
-        os << c;
-    }
-  }
-  os << '"';
-  return os.str();
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(12) << v;
-  return os.str();
 }
 
 } // namespace

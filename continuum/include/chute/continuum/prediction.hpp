@@ -1,4 +1,5 @@
 #pragma once
+#include "chute/common/json.hpp"
 /// @file
 /// @brief What a prediction is asked (Scene, options) and what it answers (Prediction).
 #include <cmath>
@@ -78,8 +79,8 @@ struct Prediction {
 /// JSON object of one prediction (keys: status, V_L, V_b, V_w, Fr_b, Fr_w, mu_b, mu_w, lambda,
 /// relaxation_time, limiting_angle_deg when runaway, holdup, angle_deg, width, notes, ...).
 void write_json(std::ostream& os, const Prediction& p, int indent = 0);
-/// JSON helpers shared by the CLI.
-std::string json_number(double v);
-std::string json_string(const std::string& s);
+/// JSON helpers shared by the CLI (one definition for all parts: chute/common/json.hpp).
+using chute::json_number;
+using chute::json_string;
 
 } // namespace chute::continuum
