@@ -91,6 +91,16 @@ bool ends_with(const std::string& s, const std::string& e) {
   return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
 }
 
+/// The basal-vs-wall collapse test of the friction law, as one JSON object.
+void collapse_json(Json& j, const CollapseTest& t) {
+  j.begin_object("collapse")
+      .number("chi2", t.chi2)
+      .integer("dof", (long long)t.dof)
+      .number("p_value", t.p_value)
+      .string("summary", t.summary)
+      .end_object();
+}
+
 void skipped_json(Json& j, const std::vector<SkippedInput>& skipped) {
   j.begin_array("skipped");
   for (const auto& s : skipped)
@@ -177,13 +187,7 @@ void run_friction(const FrictionArgs& a) {
     fit_to_json(j, *c.friction_wall, paper_friction());
     j.end_object();
   }
-  if (c.collapse)
-    j.begin_object("collapse")
-        .number("chi2", c.collapse->chi2)
-        .integer("dof", (long long)c.collapse->dof)
-        .number("p_value", c.collapse->p_value)
-        .string("summary", c.collapse->summary)
-        .end_object();
+  if (c.collapse) collapse_json(j, *c.collapse);
   j.strings("inputs", a.inputs);
   skipped_json(j, in.skipped);
   j.end_object();
@@ -294,13 +298,7 @@ void run_closures(const ClosureArgs& a) {
     fit_to_json(j, **it.fit, it.paper);
     j.end_object();
   }
-  if (c.collapse)
-    j.begin_object("collapse")
-        .number("chi2", c.collapse->chi2)
-        .integer("dof", (long long)c.collapse->dof)
-        .number("p_value", c.collapse->p_value)
-        .string("summary", c.collapse->summary)
-        .end_object();
+  if (c.collapse) collapse_json(j, *c.collapse);
   j.number("alpha_used", c.alpha_used).string("mu_sat_source", mu_sat_source);
   j.strings("notes", c.notes).strings("failed", failed).strings("inputs", a.inputs);
   skipped_json(j, c.skipped);

@@ -360,9 +360,7 @@ void NlinearFit::finish(FitResult& res, const std::vector<double>& u, const doub
     std::fill(cu.begin(), cu.end(), std::numeric_limits<double>::quiet_NaN());
   }
 
-  double scale = 1.0;
-  if (options_.scaling == CovarianceScaling::chi2_dof) scale = res.chi2_dof;
-  if (options_.scaling == CovarianceScaling::max_one) scale = std::max(1.0, res.chi2_dof);
+  const double scale = covariance_scale(options_.scaling, res.chi2_dof);
 
   std::vector<double> x(p), d(p);
   residual_.to_physical(u.data(), x.data(), d.data());

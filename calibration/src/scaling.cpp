@@ -119,9 +119,7 @@ FitResult linear_basis_fit(const std::vector<std::vector<double>>& cols,
     r.chi2 += r.normalized_residuals[i] * r.normalized_residuals[i];
   }
   r.chi2_dof = r.chi2 / double(r.dof);
-  double scale = 1.0;
-  if (opt.scaling == CovarianceScaling::chi2_dof) scale = r.chi2_dof;
-  if (opt.scaling == CovarianceScaling::max_one) scale = std::max(1.0, r.chi2_dof);
+  const double scale = covariance_scale(opt.scaling, r.chi2_dof);
   r.covariance.resize(k * k);
   for (std::size_t i = 0; i < k; ++i)
     for (std::size_t j = 0; j < k; ++j)
@@ -272,9 +270,7 @@ FitResult fit_line(const std::vector<double>& x, const std::vector<double>& y,
     r.chi2 += r.normalized_residuals[i] * r.normalized_residuals[i];
   }
   r.chi2_dof = r.chi2 / double(r.dof);
-  double scale = 1.0;
-  if (opt.scaling == CovarianceScaling::chi2_dof) scale = r.chi2_dof;
-  if (opt.scaling == CovarianceScaling::max_one) scale = std::max(1.0, r.chi2_dof);
+  const double scale = covariance_scale(opt.scaling, r.chi2_dof);
   r.covariance = {scale / sxx, -scale * xm / sxx, -scale * xm / sxx,
                   scale * (1.0 / W + xm * xm / sxx)};
   r.params = {{"slope", slope, std::sqrt(r.covariance[0]), false},

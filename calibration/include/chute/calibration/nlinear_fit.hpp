@@ -47,6 +47,13 @@ enum class Method { lm, lm_accel };
 /// (the sigmas are trusted as absolute).
 enum class CovarianceScaling { chi2_dof, max_one, none };
 
+/// The factor the covariance is multiplied by: chi2/dof, max(1, chi2/dof) or 1.
+inline double covariance_scale(CovarianceScaling scaling, double chi2_dof) noexcept {
+  if (scaling == CovarianceScaling::chi2_dof) return chi2_dof;
+  if (scaling == CovarianceScaling::max_one) return chi2_dof > 1.0 ? chi2_dof : 1.0;
+  return 1.0;
+}
+
 std::string to_string(Method m);
 
 struct FitOptions {
