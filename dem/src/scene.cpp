@@ -260,7 +260,6 @@ void apply_override(toml::table& t, const std::string& assignment) {
 }
 
 double get_real(const toml::table& t, const std::string& key) {
-  const auto [sec, leaf] = split_key(key);
   const toml::node* n = t.at_path(key).node();
   if (!n) return std::numeric_limits<double>::quiet_NaN();
   if (auto f = n->as_floating_point()) return f->get();

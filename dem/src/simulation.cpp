@@ -26,6 +26,7 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
   if (loop_->has_history())
     for (auto& h : state_.wall_history) h.assign(n, Vec3{});
   state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history());
+  size_thread_buffers();
   compute_forces(nullptr, nullptr);
 }
 
@@ -33,11 +34,14 @@ Simulation::~Simulation() = default;
 
 std::string Simulation::force_loop_name() const { return loop_->name(); }
 
+void Simulation::size_thread_buffers() {
+  // Per-thread force/torque buffers exist only with more than one thread; the number of grains
+  // changes only when a state is loaded, so this is set up there, not per step.
+  thread_f_.assign(threads_ > 1 ? threads_ : 0, std::vector<Vec3>(state_.particles.size()));
+  thread_t_.assign(threads_ > 1 ? threads_ : 0, std::vector<Vec3>(state_.particles.size()));
+}
+
 void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records) {
-  thread_f_.resize(threads_ > 1 ? threads_ : 0);
-  thread_t_.resize(threads_ > 1 ? threads_ : 0);
-  for (auto& b : thread_f_) b.resize(state_.particles.size());
-  for (auto& b : thread_t_) b.resize(state_.particles.size());
   ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, threads_, thread_f_, thread_t_};
   loop_->compute(ctx, tally, records);
 }
@@ -109,6 +113,7 @@ void Simulation::load_state(EngineState s) {
   if (loop_->has_history())
     for (auto& h : state_.wall_history)
       if (h.size() != state_.particles.size()) h.assign(state_.particles.size(), Vec3{});
+  size_thread_buffers();
 }
 
 Particles make_initial_packing(const Scene& s) {

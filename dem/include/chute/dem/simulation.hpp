@@ -90,6 +90,7 @@ public:
 
 private:
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
+  void size_thread_buffers();
   Scene scene_;
   DerivedContacts contacts_;
   EngineState state_;
