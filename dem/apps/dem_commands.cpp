@@ -1,5 +1,6 @@
 // `chute dem ...`: parse, validate, call the engine, print. No physics here.
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include "chute/common/error.hpp"
 #include "chute/common/json.hpp"
 #include "chute/dem/collide.hpp"
+#include "chute/dem/io/export.hpp"
 #include "chute/dem/run_driver.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/dem/units.hpp"
@@ -27,8 +29,9 @@ void add_collide(CLI::App& dem) {
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* c = dem.add_subcommand("collide", "One isolated binary impact with the scene's coefficients, "
-                                          "compared with Walton's three-parameter model");
+  auto* c =
+      dem.add_subcommand("collide", "One isolated binary impact with the scene's coefficients, "
+                                    "compared with Walton's three-parameter model");
   c->add_option("scene", o->scene, "scene file (default: the embedded default scene)");
   c->add_option("--pair", o->pair, "grain-grain or grain-wall")
       ->check(CLI::IsMember({"grain-grain", "grain-wall"}));
@@ -42,15 +45,17 @@ void add_collide(CLI::App& dem) {
     if (!(o->speed > 0) || !std::isfinite(o->speed))
       throw InputError(out_of_range_message("--speed", std::to_string(o->speed), "(0, inf)"));
     if (!(o->angle_deg >= 0 && o->angle_deg < 90))
-      throw InputError(out_of_range_message("--angle-deg", std::to_string(o->angle_deg), "[0, 90)"));
+      throw InputError(
+          out_of_range_message("--angle-deg", std::to_string(o->angle_deg), "[0, 90)"));
     if (!(o->phase >= 0 && o->phase < 1))
       throw InputError(out_of_range_message("--phase", std::to_string(o->phase), "[0, 1)"));
     const dem::Scene s = scene_from(o->scene, o->sets);
     const dem::DerivedContacts d = dem::derive_contacts(s);
     const bool wall = o->pair == "grain-wall";
     const dem::ContactCoefficients& cc = wall ? d.wall : d.grain;
-    const auto r = dem::simulate_impact(cc, wall ? dem::ContactType::GrainWall : dem::ContactType::GrainGrain,
-                                        o->speed, dem::deg_to_rad(o->angle_deg), d.dt, o->phase);
+    const auto r =
+        dem::simulate_impact(cc, wall ? dem::ContactType::GrainWall : dem::ContactType::GrainGrain,
+                             o->speed, dem::deg_to_rad(o->angle_deg), d.dt, o->phase);
     if (o->json) {
       std::cout << "{\"pair\": \"" << o->pair << "\", \"speed\": " << json_number(o->speed)
                 << ", \"angle_deg\": " << json_number(o->angle_deg)
@@ -60,22 +65,26 @@ void add_collide(CLI::App& dem) {
                 << ", \"tangential_restitution\": " << json_number(r.tangential_restitution)
                 << ", \"walton_tangential_restitution\": " << json_number(r.walton_beta)
                 << ", \"walton_psi_star\": " << json_number(r.psi_star)
-                << ", \"spin_i\": " << json_number(r.spin_i) << ", \"spin_j\": " << json_number(r.spin_j)
+                << ", \"spin_i\": " << json_number(r.spin_i)
+                << ", \"spin_j\": " << json_number(r.spin_j)
                 << ", \"energy_in\": " << json_number(r.energy_in)
                 << ", \"energy_out\": " << json_number(r.energy_out)
                 << ", \"max_energy_ratio\": " << json_number(r.max_energy_ratio)
                 << ", \"steps\": " << r.steps << ", \"dt\": " << json_number(d.dt)
-                << ", \"kn\": " << json_number(cc.kn) << ", \"gamma_n\": " << json_number(cc.gamma_n)
-                << ", \"kt\": " << json_number(cc.kt) << ", \"gamma_t\": " << json_number(cc.gamma_t)
+                << ", \"kn\": " << json_number(cc.kn)
+                << ", \"gamma_n\": " << json_number(cc.gamma_n)
+                << ", \"kt\": " << json_number(cc.kt)
+                << ", \"gamma_t\": " << json_number(cc.gamma_t)
                 << ", \"mu\": " << json_number(cc.mu) << "}\n";
       return;
     }
     std::cout << std::setprecision(6) << o->pair << " impact at speed " << o->speed << ", angle "
               << o->angle_deg << " deg (psi = " << r.psi << "), dt = " << d.dt << ", " << r.steps
               << " steps\n"
-              << "  normal restitution      " << r.restitution << "   (target " << cc.e_target << ")\n"
-              << "  tangential restitution  " << r.tangential_restitution << "   (Walton: "
-              << r.walton_beta << ", psi* = " << r.psi_star << ")\n"
+              << "  normal restitution      " << r.restitution << "   (target " << cc.e_target
+              << ")\n"
+              << "  tangential restitution  " << r.tangential_restitution
+              << "   (Walton: " << r.walton_beta << ", psi* = " << r.psi_star << ")\n"
               << "  spins after             " << r.spin_i << ", " << r.spin_j << "\n"
               << "  kinetic energy          " << r.energy_in << " -> " << r.energy_out << "\n";
   });
@@ -92,6 +101,23 @@ void add_run(CLI::App& dem) {
   c->add_option("--resume", o->resume, "continue the run in this file");
   c->add_flag("--quiet", o->quiet, "no progress output");
   c->callback([o] { dem::run_command(*o); });
+}
+
+void add_export(CLI::App& dem) {
+  auto* c = dem.add_subcommand("export", "Copy a finished run file without its checkpoint (and "
+                                         "snapshots), compressed: the form data/ commits");
+  auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  auto o = std::make_shared<dem::io::ExportOptions>();
+  c->add_option("run", *in, "finished run file (HDF5)")->required();
+  c->add_option("-o,--output", *out, "summary file to write (HDF5)")->required();
+  c->add_flag("--keep-particles", o->keep_particles, "keep the particle snapshots");
+  c->add_flag("--overwrite", o->overwrite, "replace an existing output file");
+  c->add_option("--deflate", o->deflate_level, "gzip level 0-9 (default 6)");
+  c->callback([in, out, o] {
+    dem::io::export_run(*in, *out, *o);
+    std::cout << "chute dem export: " << *in << " -> " << *out << " ("
+              << std::filesystem::file_size(*out) << " bytes)\n";
+  });
 }
 
 void add_keys(CLI::App& dem) {
@@ -120,6 +146,7 @@ void add_dem_commands(CLI::App& app) {
   add_run(*dem);
   add_collide(*dem);
   add_keys(*dem);
+  add_export(*dem);
   dem::add_more_dem_commands(*dem);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace chute::dem {
 namespace {
@@ -30,8 +31,24 @@ bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
 bool NeighbourList::needs_rebuild(const Particles& p) const noexcept {
   if (x_at_rebuild.size() != p.size()) return true;
   const double lim2 = 0.25 * skin * skin;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (norm2(p.x[i] - x_at_rebuild[i]) > lim2) return true;
+  // Verlet's criterion up to a common streamwise shift c: |d_i - d_j| <= |d_i - c| + |d_j - c|
+  // for any c, so no pair can have closed in by more than the skin while every grain stays
+  // within skin/2 of the shifted reference; walls are planes of constant y and z, computed for
+  // every grain, and do not care. A fast chute moves as a sheared plug (D's per hundred steps
+  // at V_L ~ 20) while grains barely move relative to each other: the midrange shift makes the
+  // rebuild rate follow the shear, not the speed (LAMMPS's criterion follows the speed).
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double dx = p.x[i].x - x_at_rebuild[i].x;
+    lo = std::min(lo, dx);
+    hi = std::max(hi, dx);
+  }
+  const double c = p.size() ? 0.5 * (lo + hi) : 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    Vec3 d = p.x[i] - x_at_rebuild[i];
+    d.x -= c;
+    if (norm2(d) > lim2) return true;
+  }
   return false;
 }
 
@@ -146,9 +163,12 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
       for (std::size_t i = 0; i < n; ++i) { // both sides sorted by (j, kx, ky): merge
         std::uint32_t a = offsets[i], b = new_offsets[i];
         while (a < offsets[i + 1] && b < new_offsets[i + 1]) {
-          if (entry_less(entries[a], new_entries[b])) ++a;
-          else if (entry_less(new_entries[b], entries[a])) ++b;
-          else new_history[b++] = history[a++];
+          if (entry_less(entries[a], new_entries[b]))
+            ++a;
+          else if (entry_less(new_entries[b], entries[a]))
+            ++b;
+          else
+            new_history[b++] = history[a++];
         }
       }
     }

@@ -293,9 +293,32 @@ void Driver::read_series(hid_t f) {
   }
 }
 
+/// Keys a resume may change: run limits and bookkeeping, never the physics or the measurement
+/// schedule (those must stay what the file's first steps were taken with).
+const std::vector<std::string>& resumable_keys() {
+  static const std::vector<std::string> keys = {
+      "run.max_duration", "run.threads", "run.progress_interval", "run.checkpoint_wall_seconds"};
+  return keys;
+}
+
+void check_resume_overrides(const std::vector<std::string>& overrides) {
+  const auto& keys = resumable_keys();
+  for (const auto& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (std::find(keys.begin(), keys.end(), key) != keys.end()) continue;
+    std::string allowed;
+    for (const auto& k : keys) allowed += (allowed.empty() ? "" : ", ") + k;
+    throw InputError("--set " + o + " with --resume: '" + key +
+                     "' cannot change on a resume (the physics and the measurement schedule "
+                     "come from the run file); keys a resume may set: " +
+                     allowed);
+  }
+}
+
 void Driver::setup_resume() {
-  if (!opt_.scene_path.empty() || !opt_.overrides.empty())
-    throw InputError("--resume takes the scene from the run file; drop the scene file and --set");
+  if (!opt_.scene_path.empty())
+    throw InputError("--resume takes the scene from the run file; drop the scene file");
+  check_resume_overrides(opt_.overrides);
   path_ = opt_.resume;
   if (!opt_.output.empty() && fs::path(opt_.output) != fs::path(path_))
     throw InputError("--resume " + path_ + " continues that file; -o " + opt_.output +
@@ -311,7 +334,9 @@ void Driver::setup_resume() {
   h5::Handle sg = h5::open_group(f.id(), "scene");
   std::string origin = "<run file>";
   h5::read_attr(sg.id(), "origin", origin);
-  scene_ = parse_scene(h5::read_text(sg.id(), "toml"), origin);
+  // The stored scene text is the validated one, so run limits set now are re-validated and
+  // end up in the file's /scene (the command line that set them in /provenance).
+  scene_ = parse_scene(h5::read_text(sg.id(), "toml"), origin, opt_.overrides);
   if (opt_.threads > 0) scene_->threads = opt_.threads;
   contacts_ = derive_contacts(*scene_);
   {
@@ -361,6 +386,8 @@ void Driver::setup_resume() {
       committed_snaps_.push_back({st2[i], tt[i]});
   }
   schedule();
+  // A new run.max_duration moves the cap of a run still waiting for its steady state.
+  if (scene_->mode == "until_steady" && ds_.average_start < 0) ds_.end_step = cap_step_;
   have_file_ = true;
 }
 
@@ -801,7 +828,8 @@ RunOutcome Driver::run() {
     // until_steady without a steady state: average the last window before the cap anyway.
     if (s.mode == "until_steady" && ds_.average_start < 0 && k + avg_steps_ >= cap_step_ + 1) {
       ds_.average_start = static_cast<std::int64_t>(k - 1);
-      ds_.end_step = cap_step_;
+      // Always a full window, also when a resume lowered the cap below the current time.
+      ds_.end_step = std::max<std::uint64_t>(cap_step_, k - 1 + avg_steps_);
       ds_.fallback_average = true;
     }
     const bool series = k % n_series_ == 0;

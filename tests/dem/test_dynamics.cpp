@@ -86,10 +86,10 @@ TEST_CASE("with dissipation, the energy ledger balances and converges with dt",
   // with the half-step velocities the forces see, so the ledger closes to O(dt/t_c): the residual
   // must be small and fall as the collision is resolved more finely.
   auto residual = [](int steps_per_collision, const std::vector<std::string>& extra) {
-    const auto s = test::scene(test::small_box(8, 1.5, 20) + extra +
-                               std::vector<std::string>{"initial.speed=2",
-                                                        "contact.steps_per_collision=" +
-                                                            std::to_string(steps_per_collision)});
+    const auto s = test::scene(
+        test::small_box(8, 1.5, 20) + extra +
+        std::vector<std::string>{"initial.speed=2", "contact.steps_per_collision=" +
+                                                        std::to_string(steps_per_collision)});
     auto sim = make(s, dem::make_initial_packing(s));
     dem::StepTally t0;
     sim.step(&t0);
@@ -121,8 +121,8 @@ TEST_CASE("a sliding contact keeps its spring across the periodic seam", "[dem][
   // Two grains touching side by side, sliding past each other along x while crossing x = L.
   // The same motion away from the seam must give the same forces: the seam is invisible.
   auto run = [](double x0) {
-    const auto s = test::scene(test::small_box(6, 0.01, 0) +
-                               std::vector<std::string>{"grain.friction=0.5"});
+    const auto s =
+        test::scene(test::small_box(6, 0.01, 0) + std::vector<std::string>{"grain.friction=0.5"});
     dem::Particles p;
     p.add(0, {x0, 2.0, 3.0}, 0.5, 1.0, {1.0, 0.05, 0.0});
     p.add(1, {x0, 2.98, 3.0}, 0.5, 1.0, {0.8, -0.05, 0.0});
@@ -149,7 +149,8 @@ TEST_CASE("a sliding contact keeps its spring across the periodic seam", "[dem][
 
 TEST_CASE("rebuilding the list every step or every 20 steps gives the same trajectory",
           "[dem][periodic]") {
-  const auto s = test::scene(test::small_box(6, 2.0, 25) + std::vector<std::string>{"initial.speed=2"});
+  const auto s =
+      test::scene(test::small_box(6, 2.0, 25) + std::vector<std::string>{"initial.speed=2"});
   auto a = make(s, dem::make_initial_packing(s));
   auto b = make(s, dem::make_initial_packing(s));
   a.set_forced_rebuild_interval(1);
@@ -161,10 +162,53 @@ TEST_CASE("rebuilding the list every step or every 20 steps gives the same traje
   for (std::size_t i = 0; i < pa.size(); ++i) {
     const double xa = pa.x[i].x + pa.img_x[i] * s.length, xb = pb.x[i].x + pb.img_x[i] * s.length;
     const double ya = pa.x[i].y + pa.img_y[i] * s.width, yb = pb.x[i].y + pb.img_y[i] * s.width;
-    worst = std::max({worst, std::fabs(xa - xb), std::fabs(ya - yb), std::fabs(pa.x[i].z - pb.x[i].z),
-                      norm(pa.v[i] - pb.v[i]), norm(pa.w[i] - pb.w[i])});
+    worst =
+        std::max({worst, std::fabs(xa - xb), std::fabs(ya - yb), std::fabs(pa.x[i].z - pb.x[i].z),
+                  norm(pa.v[i] - pb.v[i]), norm(pa.w[i] - pb.w[i])});
   }
   CHECK(worst < 1e-10);
+}
+
+TEST_CASE("a fast plug does not rebuild the list; a sheared one rebuilds at the shear's rate",
+          "[dem][periodic]") {
+  // A square layer of touching grains on a frictionless flat base, all sliding at U = 20 along
+  // x: every pair keeps its distance, so the streamwise-shift criterion never rebuilds, while
+  // the grains travel many skins (LAMMPS's absolute criterion would rebuild every ~30 steps).
+  // Forcing a rebuild every step must give the same trajectory.
+  const auto s = test::scene(test::small_box(6, 0.5, 0) +
+                             std::vector<std::string>{"grain.friction=0", "wall.friction=0"});
+  auto layer = [](double shear) {
+    dem::Particles p;
+    std::uint32_t id = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+        p.add(id++, {0.5 + i, 0.5 + j, 0.5}, 0.5, 1.0, {20.0 + shear * j, 0.0, 0.0});
+    return p;
+  };
+  auto a = make(s, layer(0.0)), b = make(s, layer(0.0));
+  b.set_forced_rebuild_interval(1);
+  const int steps = 2000;
+  a.run(steps);
+  b.run(steps);
+  const double travelled = 20.0 * steps * a.contacts().dt;
+  INFO("plug travelled " << travelled << " D with " << a.neighbour_list().rebuild_count
+                         << " list builds");
+  CHECK(travelled > 15 * s.skin);
+  CHECK(a.neighbour_list().rebuild_count == 1);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.particles().size(); ++i) {
+    const auto &pa = a.particles(), &pb = b.particles();
+    const double xa = pa.x[i].x + pa.img_x[i] * s.length, xb = pb.x[i].x + pb.img_x[i] * s.length;
+    worst = std::max({worst, std::fabs(xa - xb), norm(pa.v[i] - pb.v[i])});
+  }
+  CHECK(worst < 1e-10);
+  // Rows sliding past each other (1 per row, 5 across the layer) rebuild, since the shear is
+  // real, but about (20 + 2.5) / 2.5 times less often than the speed alone would demand.
+  auto c = make(s, layer(1.0));
+  c.run(steps);
+  INFO("sheared layer: " << c.neighbour_list().rebuild_count << " builds");
+  CHECK(c.neighbour_list().rebuild_count > 1);
+  CHECK(c.neighbour_list().rebuild_count < travelled / (0.5 * s.skin) / 4);
 }
 
 TEST_CASE("same seed, same serial result, bit for bit; two scenes in one process agree",
@@ -185,7 +229,8 @@ TEST_CASE("same seed, same serial result, bit for bit; two scenes in one process
 
 TEST_CASE("specialised force loops give the same physics as the general one", "[dem][variants]") {
   // Frictionless: the no-history variant vs the full frictional loop with mu = 0.
-  const std::vector<std::string> frictionless{"grain.friction=0", "wall.friction=0", "initial.speed=2"};
+  const std::vector<std::string> frictionless{"grain.friction=0", "wall.friction=0",
+                                              "initial.speed=2"};
   const auto s1 = test::scene(test::small_box(6, 2.0, 20) + frictionless);
   const auto s2 = test::scene(test::small_box(6, 2.0, 20) + frictionless +
                               std::vector<std::string>{"contact.force_loop=\"general\""});
@@ -205,7 +250,8 @@ TEST_CASE("a scene started from a LAMMPS data file runs exactly as the packing i
           "[dem][lammps]") {
   const auto s = test::scene(test::small_box(6, 2.0, 25));
   auto p = dem::make_initial_packing(s);
-  for (std::size_t i = 0; i < p.size(); ++i) p.id[i] = static_cast<std::int64_t>(i) + 1; // LAMMPS ids
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.id[i] = static_cast<std::int64_t>(i) + 1; // LAMMPS ids
   const std::string path =
       (std::filesystem::temp_directory_path() / "chute_test_initial_packing.data").string();
   dem::write_lammps_data(path, p, dem::LammpsBox{0, s.length, 0, s.width, 0, 20});
