@@ -26,6 +26,7 @@ struct CommonArgs {
   bool json = false;
   std::string output;
   std::string method = "lm_accel";
+  bool include_unsteady = false;
 };
 
 struct FrictionArgs : CommonArgs {
@@ -115,6 +116,11 @@ PaperValues paper_wall_load() {
   return {{"c0", paper::wall_c0}, {"c1", paper::wall_c1}, {"phi", paper::wall_phi}};
 }
 
+void note_unsteady(const InputSet& in) {
+  for (const auto& p : in.unsteady_included)
+    std::cerr << "chute: note: " << p << " is not steady; used as quasi-steady data\n";
+}
+
 [[noreturn]] void fail(const FitResult& r) {
   std::string why;
   for (const auto& p : r.problems) why += (why.empty() ? "" : "; ") + p;
@@ -123,7 +129,8 @@ PaperValues paper_wall_load() {
 
 // ---------------------------------------------------------------- friction
 void run_friction(const FrictionArgs& a) {
-  InputSet in = read_inputs(a.inputs);
+  InputSet in = read_inputs(a.inputs, a.include_unsteady);
+  note_unsteady(in);
   std::vector<FrictionPoint> pts = friction_points_from_runs(in.runs, in.skipped);
   pts.insert(pts.end(), in.friction_points.begin(), in.friction_points.end());
   if (!in.scaling_points.empty())
@@ -218,7 +225,8 @@ void run_friction(const FrictionArgs& a) {
 
 // ---------------------------------------------------------------- scaling
 void run_scaling(const ScalingArgs& a) {
-  InputSet in = read_inputs(a.inputs);
+  InputSet in = read_inputs(a.inputs, a.include_unsteady);
+  note_unsteady(in);
   if (!in.friction_points.empty())
     throw InputError(in.friction_tables.front() +
                      " is a friction table (Fr,mu,sigma); calibrate "
@@ -257,7 +265,8 @@ void run_scaling(const ScalingArgs& a) {
 
 // ---------------------------------------------------------------- closures
 void run_closures(const ClosureArgs& a) {
-  InputSet in = read_inputs(a.inputs);
+  InputSet in = read_inputs(a.inputs, a.include_unsteady);
+  note_unsteady(in);
   std::string mu_sat_source;
   ClosureOptions opt;
   opt.friction.mu_sat = resolve_mu_sat(a, in, mu_sat_source);
@@ -333,6 +342,9 @@ void run_closures(const ClosureArgs& a) {
 }
 
 void add_common(CLI::App* cmd, CommonArgs& a) {
+  cmd->add_flag("--include-unsteady", a.include_unsteady,
+                "also use finished runs that never became steady (quasi-steady data; the report "
+                "and the calibration file list them)");
   cmd->add_option("INPUT", a.inputs, "run files (.h5) and/or CSV tables (see README, Calibration)")
       ->required();
   cmd->add_flag("--json", a.json, "print the report as JSON on stdout");

@@ -208,6 +208,11 @@ FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const Wall
 Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
   Closures c;
   c.skipped = in.skipped;
+  if (!in.unsteady_included.empty()) {
+    std::string list;
+    for (const auto& p : in.unsteady_included) list += (list.empty() ? "" : ", ") + p;
+    c.notes.push_back("runs NOT steady, used as quasi-steady data (--include-unsteady): " + list);
+  }
   std::vector<SkippedInput> notes_skipped;
 
   // 1. friction: together and separately

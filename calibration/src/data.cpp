@@ -262,11 +262,13 @@ std::vector<runfile::RunSummary> runs_from_table(const CsvTable& t) {
 }
 
 // ---------------------------------------------------------------- inputs
-InputSet read_inputs(const std::vector<std::string>& paths) {
+InputSet read_inputs(const std::vector<std::string>& paths, bool include_unsteady) {
   if (paths.empty()) throw InputError("no input files given");
   InputSet in;
   auto take_run = [&](runfile::RunSummary s) {
-    if (!s.steady) {
+    if (!s.steady && include_unsteady && s.state != "running" && s.state != "tripped") {
+      in.unsteady_included.push_back(s.path);
+    } else if (!s.steady) {
       in.skipped.push_back({s.path, "not steady (state = " + s.state + ")"});
       return;
     }

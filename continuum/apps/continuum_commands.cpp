@@ -186,7 +186,7 @@ void add_compare(CLI::App& app) {
     std::string calib, model = "lumped";
     std::vector<std::string> runs;
     double tolerance = 0.25;
-    bool json = false;
+    bool json = false, include_unsteady = false;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand(
@@ -198,6 +198,8 @@ void add_compare(CLI::App& app) {
   c->add_option("--model", o->model, "lumped (default) or transverse for V_L, V_b, mu_b")
       ->check(CLI::IsMember({"lumped", "transverse"}));
   c->add_flag("--json", o->json, "print JSON");
+  c->add_flag("--include-unsteady", o->include_unsteady,
+              "also compare finished runs that never became steady (marked as such)");
   c->callback([o] {
     if (!(o->tolerance > 0.0 && std::isfinite(o->tolerance)))
       throw InputError(out_of_range_message("--tolerance", num(o->tolerance), "(0, inf)"));
@@ -205,6 +207,7 @@ void add_compare(CLI::App& app) {
     cm::CompareOptions opt;
     opt.tolerance = o->tolerance;
     opt.model = o->model;
+    opt.include_unsteady = o->include_unsteady;
     std::vector<cm::RunComparison> all;
     for (const auto& path : o->runs)
       all.push_back(cm::compare_run(calib, runfile::read_run_summary(path), opt));

@@ -33,11 +33,14 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   rc.holdup = run.holdup;
   rc.angle_deg = run.angle_deg;
   rc.width = run.width;
-  if (!run.steady) {
+  const bool usable_unsteady = opt.include_unsteady && (run.state == "finished");
+  if (!run.steady && !usable_unsteady) {
     rc.outcome = "skipped";
     rc.reason = "not steady (state " + run.state + ", regime " + run.regime + ")";
     return rc;
   }
+  // Quasi-steady comparison: the reason travels with the outcome so no report hides it.
+  if (!run.steady) rc.reason = "DEM run not steady (compared anyway: --include-unsteady)";
   if (!std::isfinite(run.holdup) || !std::isfinite(run.angle_deg)) {
     rc.outcome = "skipped";
     rc.reason = "the summary has no holdup or angle_deg";

@@ -101,6 +101,26 @@ TEST_CASE("run files: only steady runs are used, others listed with the reason",
   CHECK(in.skipped[0].source == paths[1]);
   CHECK_THAT(in.skipped[0].reason, Contains("not steady") && Contains("tripped"));
   CHECK(in.friction_points.size() == 1);
+  CHECK(in.unsteady_included.empty());
+  {
+    // --include-unsteady takes a finished, not-steady run (and says so), never a tripped one.
+    auto more = synthetic_runs(Truth{}, 2, {6}, {25, 35});
+    more[0].steady = false;
+    more[0].state = "finished";
+    more[1].steady = false;
+    more[1].state = "tripped";
+    std::filesystem::create_directories(dir / "more");
+    const auto more_paths = write_runs(more, dir / "more");
+    const InputSet strict = read_inputs(more_paths);
+    CHECK(strict.runs.empty());
+    CHECK(strict.skipped.size() == 2);
+    const InputSet loose = read_inputs(more_paths, true);
+    REQUIRE(loose.runs.size() == 1);
+    REQUIRE(loose.unsteady_included.size() == 1);
+    CHECK(loose.unsteady_included[0] == more_paths[0]);
+    REQUIRE(loose.skipped.size() == 1);
+    CHECK_THAT(loose.skipped[0].reason, Contains("tripped"));
+  }
   std::vector<SkippedInput> sk;
   CHECK(friction_points_from_runs(in.runs, sk).size() == 6); // basal + wall per run
   CHECK(common_wall_friction(in.runs) == 0.593);

@@ -86,6 +86,11 @@ TEST_CASE("compare: non-steady skipped, model runaway fails with the limit",
   s.steady = false;
   s.state = "finished";
   CHECK(compare_run(c, s, {}).outcome == "skipped");
+  CompareOptions loose;
+  loose.include_unsteady = true;
+  const RunComparison q = compare_run(c, s, loose); // made from the model: passes, marked
+  CHECK(q.outcome == "pass");
+  CHECK(q.reason.find("not steady") != std::string::npos);
   RunSummary fast = synthetic(c, 6.0, 25.0, 68.0, false);
   fast.angle_deg = 45.0; // the DEM is steady at 45 deg, the hydrostatic model runs away
   const RunComparison r = compare_run(c, fast, {});

@@ -48,14 +48,17 @@ struct SkippedInput {
 struct InputSet {
   std::vector<runfile::RunSummary> runs;      ///< steady runs only (from run files or runs tables)
   std::vector<SkippedInput> skipped;          ///< runs not used, with the reason
+  std::vector<std::string> unsteady_included; ///< not-steady runs used (--include-unsteady)
   std::vector<FrictionPoint> friction_points; ///< from friction tables
   std::vector<ScalingPoint> scaling_points;   ///< from scaling tables
   std::vector<std::string> friction_tables, scaling_tables, run_sources;
 };
 
 /// Reads every path (run file or CSV table). Throws chute::InputError for an unreadable or
-/// malformed input; non-steady runs are listed in `skipped`.
-InputSet read_inputs(const std::vector<std::string>& paths);
+/// malformed input; non-steady runs are listed in `skipped`, unless `include_unsteady` (the
+/// closures are local relations, usable on a slowly accelerating flow as quasi-steady data;
+/// such runs are then listed in `unsteady_included` so every report says so).
+InputSet read_inputs(const std::vector<std::string>& paths, bool include_unsteady = false);
 
 /// A parsed CSV table (header + rows of raw cells).
 struct CsvTable {

@@ -33,7 +33,8 @@ struct RunComparison {
 
 struct CompareOptions {
   double tolerance = 0.25;
-  std::string model = "lumped"; // for V_L, V_b, mu_b; the profile always uses the transverse model
+  bool include_unsteady = false; // compare finished, not-steady runs too (marked in `reason`)
+  std::string model = "lumped";  // for V_L, V_b, mu_b; the profile always uses the transverse model
   TransverseOptions transverse;
   LumpedOptions lumped;
 };
