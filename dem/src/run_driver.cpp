@@ -387,7 +387,10 @@ void Driver::setup_resume() {
   }
   schedule();
   // A new run.max_duration moves the cap of a run still waiting for its steady state.
-  if (scene_->mode == "until_steady" && ds_.average_start < 0) ds_.end_step = cap_step_;
+  // A cap already passed still gets its full fallback window (the loop opens it on the next
+  // step), so a run can be wound up "now" without losing the average.
+  if (scene_->mode == "until_steady" && ds_.average_start < 0)
+    ds_.end_step = std::max<std::uint64_t>(cap_step_, sim_->step_count() + 1);
   have_file_ = true;
 }
 

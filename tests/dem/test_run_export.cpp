@@ -130,7 +130,18 @@ TEST_CASE("a resume may move the cap of an until_steady run, and nothing else",
   CHECK_THROWS_AS(dem::run_scene(res, quiet_control()), InputError);
 
   // The new cap (0.6) lies inside the last averaging window: the fallback average still gets
-  // a full window, from the resume point.
+  // a full window, from the resume point. Also for a cap already passed (0.3, on a copy).
+  const fs::path passed = dir / "passed.h5";
+  fs::copy_file(run, passed);
+  {
+    dem::RunOptions now = res;
+    now.resume = passed.string();
+    now.overrides = {"run.max_duration=0.3"};
+    const auto r = dem::run_scene(now, quiet_control());
+    CHECK(r.state == "finished");
+    CHECK(r.time == Approx(0.5 + 0.3).margin(2e-3));
+    CHECK(std::isfinite(runfile::read_run_summary(passed.string()).value("V_L")));
+  }
   res.overrides = {"run.max_duration=0.6"};
   const auto r = dem::run_scene(res, quiet_control());
   CHECK(r.state == "finished");
