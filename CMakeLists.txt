@@ -47,9 +47,34 @@ add_subdirectory(dem)
 add_subdirectory(calibration)
 add_subdirectory(continuum)
 
+# Parameter sweeps (`chute sweep`): a local pool of child runs, or MPI ranks when MPI was found.
+file(GLOB CHUTE_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/dem/sweep/*.cpp)
+add_library(chute_sweep ${CHUTE_SWEEP_SOURCES})
+target_link_libraries(chute_sweep PUBLIC chute_dem chute_runfile chute_common)
+if(MPI_CXX_FOUND)
+  target_link_libraries(chute_sweep PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(chute_sweep PUBLIC CHUTE_HAVE_MPI)
+endif()
+
 # One executable, subcommands registered by each part (thin mains; libraries compute).
 add_executable(chute dem/apps/chute.cpp ${CHUTE_CLI_SOURCES})
-target_link_libraries(chute PRIVATE chute_dem chute_calibration chute_continuum CLI11::CLI11)
+target_link_libraries(chute PRIVATE chute_dem chute_sweep chute_calibration chute_continuum CLI11::CLI11)
+
+# `chute demo`: its grid and base scene (scenes/demo/) compiled in, as scenes/default.toml is
+# (dem/CMakeLists.txt), and the source tree, where it finds the notebooks (CHUTE_NOTEBOOKS overrides).
+foreach(_demo grid base)
+  file(READ ${CMAKE_SOURCE_DIR}/scenes/demo/demo_${_demo}.toml CHUTE_DEMO_${_demo})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+               ${CMAKE_SOURCE_DIR}/scenes/demo/demo_${_demo}.toml)
+endforeach()
+file(WRITE ${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp.in
+     "#pragma once\nnamespace chute::cli {\ninline constexpr const char* kDemoGridText = R\"chute_demo(@CHUTE_DEMO_grid@)chute_demo\";\ninline constexpr const char* kDemoBaseSceneText = R\"chute_demo(@CHUTE_DEMO_base@)chute_demo\";\n}\n")
+configure_file(${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp.in
+               ${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp @ONLY)
+target_compile_definitions(chute PRIVATE CHUTE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The bench driver (bench/lammps_compare.sh); benchmarks are not tests.
+add_subdirectory(bench)
 
 if(CHUTE_BUILD_TESTS)
   enable_testing()

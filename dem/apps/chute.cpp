@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(chute::kVersion) + " (" + chute::kGitVersion + ")");
   app.require_subcommand(1);
   for (const auto& add : chute::cli::registry()) add(app);
+  chute::cli::add_demo_commands(app); // the README's first command: the whole pipeline
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -296,8 +296,9 @@ void Driver::read_series(hid_t f) {
 /// Keys a resume may change: run limits and bookkeeping, never the physics or the measurement
 /// schedule (those must stay what the file's first steps were taken with).
 const std::vector<std::string>& resumable_keys() {
-  static const std::vector<std::string> keys = {
-      "run.max_duration", "run.threads", "run.progress_interval", "run.checkpoint_wall_seconds"};
+  static const std::vector<std::string> keys = {"run.max_duration", "run.average_window",
+                                                "run.threads", "run.progress_interval",
+                                                "run.checkpoint_wall_seconds"};
   return keys;
 }
 
@@ -385,6 +386,12 @@ void Driver::setup_resume() {
     for (std::size_t i = 0; i < st2.size() && i < tt.size(); ++i)
       committed_snaps_.push_back({st2[i], tt[i]});
   }
+  if (ds_.average_start >= 0 &&
+      std::find_if(opt_.overrides.begin(), opt_.overrides.end(), [](const std::string& o) {
+        return o.rfind("run.average_window=", 0) == 0;
+      }) != opt_.overrides.end())
+    throw InputError("--set run.average_window with --resume: '" + path_ +
+                     "' is already averaging; the window can only change before it opens");
   schedule();
   // A new run.max_duration moves the cap of a run still waiting for its steady state.
   // A cap already passed still gets its full fallback window (the loop opens it on the next

@@ -34,12 +34,14 @@ TEST_CASE("a dense packing settled on a horizontal base comes to rest and holds 
   const double n = static_cast<double>(sim.particles().size());
   auto ke = [&] { return (sim.kinetic_translational() + sim.kinetic_rotational()) / n; };
   std::uint64_t steps = 0;
-  while (ke() > 1e-8 && steps < 3'000'000) {
+  // Settle well below the hold bound, so the hold tests the packing and not where the decay of
+  // the last rattler happened to be when the loop stopped.
+  while (ke() > 2e-9 && steps < 3'000'000) {
     sim.run(1000);
     steps += 1000;
   }
   INFO("settled after " << steps << " steps, KE per grain " << ke());
-  REQUIRE(ke() < 1e-8);
+  REQUIRE(ke() < 2e-9);
   const auto x0 = sim.particles().x;
   double worst_ke = 0;
   for (int k = 0; k < 100; ++k) {
