@@ -44,11 +44,11 @@ PROFILE=${PROFILE:-1} PROFILE_REPS=${PROFILE_REPS:-50} PERF=${PERF:-auto}
 VARIANTS=${VARIANTS:-1} DIAG_DURATION=${DIAG_DURATION:-2.0}
 SCALE=${SCALE-1e3 1e4 1e5 1e6} SCALE_W=${SCALE_W:-6.8} SCALE_STEPS=${SCALE_STEPS:-500}
 SCALE_LAMMPS=${SCALE_LAMMPS:-1}
-WORK=${WORK:-$BUILD/bench-out$([ "$SMOKE" = 1 ] && echo -smoke)}
+WORK=${WORK:-$BUILD/bench-out$([ "$SMOKE" = 1 ] && echo -smoke || true)}
 if [ "$SMOKE" = 1 ]; then RESULTS=${RESULTS:-$WORK/results}; else RESULTS=${RESULTS:-$ROOT/bench/results}; fi
 mkdir -p "$WORK" "$RESULTS"
 STAMP=$(date -u +%F)
-MD=$RESULTS/$STAMP-lammps_compare$([ "$SMOKE" = 1 ] && echo -smoke).md
+MD=$RESULTS/$STAMP-lammps_compare$([ "$SMOKE" = 1 ] && echo -smoke || true).md
 : >"$MD"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 PY=/usr/bin/python3

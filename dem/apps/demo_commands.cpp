@@ -71,10 +71,11 @@ struct DemoOptions {
 
 // The quick variant (tests): the demo's base cut to 5 time units, two angles at H = 2. Applied
 // with the scene parser's overrides, exactly as `chute dem run --set key=value` would.
-const std::vector<std::string> kQuickOverrides = {
-    "run.max_duration=5", "run.average_window=2", "run.steady_window=2",
-    "run.checkpoint_interval=0", "geometry.holdup=2"};
-constexpr const char* kQuickGrid = R"(# The sweep of `chute demo --quick` (a test of the pipeline, not of the physics): two runs of
+const std::vector<std::string> kQuickOverrides = {"run.max_duration=5", "run.average_window=2",
+                                                  "run.steady_window=2",
+                                                  "run.checkpoint_interval=0", "geometry.holdup=2"};
+constexpr const char* kQuickGrid =
+    R"(# The sweep of `chute demo --quick` (a test of the pipeline, not of the physics): two runs of
 # 5 time units of demo_quick_base.toml, the demo's base scene with run.max_duration = 5.
 name = "demo_quick"
 base = "demo_quick_base.toml"
@@ -197,7 +198,8 @@ int run_child(const Child& c, std::string* why = nullptr) {
   return sweep::exit_code_of(status);
 }
 
-/// The lines of a log that carry a verdict: chute's error lines and the fits' status lines.
+/// The lines of a child's log that carry its verdict: chute's "chute: error: ..." and
+/// "chute: run failed: ..." lines (main's messages for exit codes 2 and 1).
 std::vector<std::string> verdict_lines(const fs::path& log) {
   std::vector<std::string> out;
   std::istringstream in(read_text(log));
@@ -237,37 +239,38 @@ Layout layout(const DemoOptions& o) {
 
 std::string quick_base_text() {
   const dem::Scene s = dem::parse_scene(kDemoBaseSceneText, "demo_base.toml", kQuickOverrides);
-  std::string head = "# The base scene of `chute demo --quick`: the demo's (demo_base.toml, read its "
-                     "header) with\n#";
+  std::string head =
+      "# The base scene of `chute demo --quick`: the demo's (demo_base.toml, read its "
+      "header) with\n#";
   for (const auto& o : kQuickOverrides) head += " " + o;
-  return head + "\n# (a test of the pipeline: 5 time units are not a flow). Every key is listed.\n\n" +
+  return head +
+         "\n# (a test of the pipeline: 5 time units are not a flow). Every key is listed.\n\n" +
          s.toml_text;
 }
 
 // ---------------------------------------------------------------- 1. what the demo will do
 void print_intro(const DemoOptions& o, const Layout& l) {
-  std::cout
-      << "chute demo: the whole pipeline on a SMALL, SHORT sweep, in minutes on one core.\n\n"
-      << "  What it does: " << (o.quick ? "2" : "8")
-      << " DEM runs (chute sweep), then calibration of the closures (chute calibrate\n"
-      << "  closures), predictions of the reduced model (chute predict), the fit-and-compare "
-         "suite\n"
-      << "  (chute compare) and the paper's figures as PNG (notebooks, nbconvert), all into "
-      << l.dir.string() << "/.\n\n"
-      << "  THESE RUNS ARE SHORT AND SMALL. A narrow periodic chute (L = 10, W = 10 D, a few "
-         "hundred\n"
-      << "  grains; the paper: L = 20, W = 68, ~10^4), contact stiffness softened tenfold "
-         "(k_n = 2e4),\n"
-      << "  started from rest and run for "
-      << (o.quick ? "5 time units (--quick: a test of the pipeline)"
-                  : "at most 60 time units (the paper: ~10^3, until steady)")
-      << ", averaged over the\n"
-      << "  last " << (o.quick ? "2" : "10")
-      << ". Most of these flows are NOT steady yet; the steady-state test is loose (5 %\n"
-      << "  drift over 10 time units; real runs: 1 % over 100-300). Calibration and comparison "
-         "use\n"
-      << "  only the runs that pass it. Every number below is illustrative only.\n\n"
-      << kRealThing;
+  std::cout << "chute demo: the whole pipeline on a SMALL, SHORT sweep, in minutes on one core.\n\n"
+            << "  What it does: " << (o.quick ? "2" : "8")
+            << " DEM runs (chute sweep), then calibration of the closures (chute calibrate\n"
+            << "  closures), predictions of the reduced model (chute predict), the fit-and-compare "
+               "suite\n"
+            << "  (chute compare) and the paper's figures as PNG (notebooks, nbconvert), all into "
+            << l.dir.string() << "/.\n\n"
+            << "  THESE RUNS ARE SHORT AND SMALL. A narrow periodic chute (L = 10, W = 10 D, a few "
+               "hundred\n"
+            << "  grains; the paper: L = 20, W = 68, ~10^4), contact stiffness softened tenfold "
+               "(k_n = 2e4),\n"
+            << "  started from rest and run for "
+            << (o.quick ? "5 time units (--quick: a test of the pipeline)"
+                        : "at most 60 time units (the paper: ~10^3, until steady)")
+            << ", averaged over the\n"
+            << "  last " << (o.quick ? "2" : "10")
+            << ". Many of these flows are NOT steady yet; the steady-state test is loose (5 %\n"
+            << "  drift over " << (o.quick ? "2" : "10")
+            << " time units; real runs: 1 % over 100-300). Calibration and comparison use\n"
+            << "  only the runs that pass it. Every number below is illustrative only.\n\n"
+            << kRealThing;
 }
 
 struct Plan {
@@ -297,14 +300,18 @@ Plan make_plan(const sweep::Grid& grid) {
 }
 
 void print_plan(const Plan& p, int workers) {
-  // One core does ~1e7 particle-steps/s on these small systems (README "Benchmarks"); a
-  // slower or busy core half that. Runs that pass the steady test stop earlier.
+  // One core does ~1e7 particle-steps/s on these small systems (README "Benchmarks"; the
+  // demo's runs measured 1.0e7-2e7 on a free core of the build VM); a slower or busy core half
+  // that. Runs that pass the steady test stop earlier, so this is an upper bound.
   const double par = std::max(1, std::min<int>(workers, static_cast<int>(p.runs)));
   const double fast = p.particle_steps / 1e7 / par, slow = p.particle_steps / 5e6 / par;
   std::cout << "\n  The sweep: " << p.runs << " runs, " << p.grains << " grains in all, at most "
             << fmt("%.2g", p.particle_steps) << " particle-steps. Time: about "
-            << seconds_text(fast) << " to " << seconds_text(slow) << " of DEM with " << par
-            << " worker" << (par > 1 ? "s" : "") << "\n  (at 1e7 to 5e6 particle-steps/s per "
+            << (seconds_text(fast) == seconds_text(slow)
+                    ? seconds_text(slow)
+                    : seconds_text(fast) + " to " + seconds_text(slow))
+            << " of DEM with " << par << " worker" << (par > 1 ? "s" : "")
+            << "\n  (at 1e7 to 5e6 particle-steps/s per "
             << "core), plus about half a minute for calibration, model and figures.\n"
             << "  Resumable: stop it (Ctrl-C) and rerun the same command; finished runs are "
                "reused.\n";
@@ -322,16 +329,12 @@ CalibrationOutcome calibrate(const Layout& l, const std::vector<std::string>& ru
   CalibrationOutcome out;
   std::error_code ec;
   fs::remove(l.calibration, ec); // never leave an earlier demo's file behind
-  Child c{sweep::self_exe(),
-          {"calibrate", "closures"},
-          environment({}, {}),
-          l.calibrate_log,
-          {}};
+  Child c{sweep::self_exe(), {"calibrate", "closures"}, environment({}, {}), l.calibrate_log, {}};
   c.args.insert(c.args.end(), run_files.begin(), run_files.end());
   c.args.insert(c.args.end(), {"-o", l.calibration.string(), "--allow-partial"});
   std::cout << "  chute calibrate closures <" << run_files.size() << " run files> -o "
-            << l.calibration.string() << " --allow-partial   (report: "
-            << l.calibrate_log.string() << ")\n";
+            << l.calibration.string() << " --allow-partial   (report: " << l.calibrate_log.string()
+            << ")\n";
   std::string why;
   const int rc = run_child(c, &why);
   if (rc == 0 && fs::exists(l.calibration)) {
@@ -407,8 +410,9 @@ void predict(const Layout& l, const Plan& p, const continuum::Calibration& calib
   const bool fitted = calib.source != "paper";
   std::cout << "  the reduced model (lumped) over the demo's holdups, W = "
             << (std::isfinite(p.width) ? fmt("%g", p.width) : std::string("periodic")) << ", with "
-            << (fitted ? calib.source : std::string("the paper's constants")) << " (table: "
-            << l.predict_txt.string() << ", JSON: " << l.predict_json.string() << "):\n";
+            << (fitted ? calib.source : std::string("the paper's constants"))
+            << " (table: " << l.predict_txt.string() << ", JSON: " << l.predict_json.string()
+            << "):\n";
   const auto print_map = [&](const continuum::GridResult& r) {
     std::ostringstream map;
     continuum::print_phase_map(map, req, r);
@@ -426,8 +430,11 @@ CompareOutcome compare(const Layout& l, const std::string& spec,
                        const std::vector<std::string>& run_files,
                        const std::vector<std::string>& run_ids, std::vector<std::string>& broken) {
   // The suite itself, as `chute compare --json` writes it.
-  Child c{sweep::self_exe(), {"compare", "--calib", spec, "--json"}, environment({}, {}),
-          l.compare_json, l.compare_log};
+  Child c{sweep::self_exe(),
+          {"compare", "--calib", spec, "--json"},
+          environment({}, {}),
+          l.compare_json,
+          l.compare_log};
   c.args.insert(c.args.end(), run_files.begin(), run_files.end());
   std::string why;
   const int rc = run_child(c, &why);
@@ -495,9 +502,9 @@ CompareOutcome compare(const Layout& l, const std::string& spec,
   std::cout << "  V_L in sqrt(gD), model: the lumped model (its V_L and (model - DEM)/DEM); "
                "compare: `chute compare`\n"
             << "  with " << (fitted ? spec : std::string("the paper's constants")) << ", tolerance "
-            << opt.tolerance * 100 << " % on V_L, V_b, mu_b and vx(y), steady runs only: "
-            << out.passed << " passed, " << out.failed << " failed, " << out.skipped
-            << " skipped (not steady)\n";
+            << opt.tolerance * 100
+            << " % on V_L, V_b, mu_b and vx(y), steady runs only: " << out.passed << " passed, "
+            << out.failed << " failed, " << out.skipped << " skipped (not steady)\n";
   if (fitted)
     std::cout << "  (with the paper's constants instead: " << paper_passed << " passed, "
               << paper_failed << " failed)\n";
@@ -548,9 +555,9 @@ std::vector<fs::path> figures(const Layout& l, const CalibrationOutcome& cal,
                                   "CHUTE_FIGURES=" + fs::absolute(l.figures).string(),
                                   "MPLBACKEND=Agg", "PYTHONDONTWRITEBYTECODE=1"};
   if (cal.calibrated) add.push_back("CHUTE_CALIBRATION=" + fs::absolute(l.calibration).string());
-  const auto env = environment(
-      {"CHUTE_INDEX", "CHUTE_FIGURES", "CHUTE_CALIBRATION", "MPLBACKEND", "PYTHONDONTWRITEBYTECODE"},
-      add);
+  const auto env = environment({"CHUTE_INDEX", "CHUTE_FIGURES", "CHUTE_CALIBRATION", "MPLBACKEND",
+                                "PYTHONDONTWRITEBYTECODE"},
+                               add);
   std::vector<fs::path> pngs;
   for (const auto& name : kNotebooks) {
     // An earlier demo's figures of this notebook go first: what is there at the end is new.
@@ -612,8 +619,8 @@ void run_demo(const DemoOptions& o) {
   const Plan plan = make_plan(grid);
   print_plan(plan, o.workers);
 
-  heading(2, steps, "the DEM sweep (chute sweep run " + l.grid.string() + " --out " +
-                        l.sweep.string() + ")");
+  heading(2, steps,
+          "the DEM sweep (chute sweep run " + l.grid.string() + " --out " + l.sweep.string() + ")");
   sweep::SweepOptions so;
   so.grid_path = l.grid.string();
   so.out_dir = l.sweep.string();
@@ -637,9 +644,9 @@ void run_demo(const DemoOptions& o) {
     ids.push_back(r.combination.id);
     steady += r.summary->steady ? 1 : 0;
   }
-  std::cout << "  " << files.size() << " of " << view.runs.size() << " runs done ("
-            << steady << " steady by the demo's loose test), " << seconds_text(sweep_s)
-            << "; index " << view.paths.index_csv().string() << "\n";
+  std::cout << "  " << files.size() << " of " << view.runs.size() << " runs done (" << steady
+            << " steady by the demo's loose test), " << seconds_text(sweep_s) << "; index "
+            << view.paths.index_csv().string() << "\n";
   for (const auto& f : sr.failed) std::cout << "  FAILED: " << f << "\n";
   if (!sr.failed.empty())
     broken.push_back(std::to_string(sr.failed.size()) + " DEM run(s) failed (see their logs in " +
@@ -660,21 +667,26 @@ void run_demo(const DemoOptions& o) {
   if (!skipped.empty()) std::cout << "  " << skipped << "\n";
 
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  std::cout << "\n== summary " << std::string(66, '=') << "\n"
-            << "  " << l.dir.string() << "/\n"
-            << "    " << l.grid.filename().string() << ", " << l.base.filename().string()
-            << "   the sweep's grid and base scene (edit and rerun)\n"
-            << "    " << l.sweep.filename().string() << "/index.csv, index.h5, runs/*.h5    "
-            << files.size() << " DEM runs (" << steady << " steady) and their index\n"
-            << "    calibration.toml, calibrate.log    " << cal.summary << "\n"
-            << "    predict_grid.txt, .json            the reduced model's phase map\n"
-            << "    compare.json, compare.log          " << cmp.passed << " passed, " << cmp.failed
-            << " failed, " << cmp.skipped << " skipped (not steady)\n";
+  const auto row = [](const std::string& files, const std::string& what) {
+    std::printf("    %-40s %s\n", files.c_str(), what.c_str());
+  };
+  std::cout << "\n== summary " << std::string(66, '=') << "\n  " << l.dir.string() << "/\n";
+  row(l.grid.filename().string() + ", " + l.base.filename().string(),
+      "the sweep's grid and base scene (edit, rerun)");
+  row(l.sweep.filename().string() + "/index.csv, index.h5, runs/",
+      std::to_string(files.size()) + " DEM runs (" + std::to_string(steady) +
+          " steady) and their index");
+  row("calibration.toml, calibrate.log", cal.summary);
+  row("predict_grid.txt, predict_grid.json", "the reduced model's phase map");
+  row("compare.json, compare.log", std::to_string(cmp.passed) + " passed, " +
+                                       std::to_string(cmp.failed) + " failed, " +
+                                       std::to_string(cmp.skipped) + " skipped (not steady)");
   if (!pngs.empty())
-    std::cout << "    figures/*.png, notebooks/         " << pngs.size()
-              << " figures and the executed notebooks\n";
+    row("figures/*.png, notebooks/",
+        std::to_string(pngs.size()) + " figures (PNG) and the executed notebooks");
   else
-    std::cout << "    (no figures: " << (skipped.empty() ? "see above" : skipped) << ")\n";
+    row("(no figures)", skipped.empty() ? "see above" : skipped);
+  std::cout << std::flush;
   std::cout << "  wall time " << seconds_text(wall) << " (DEM sweep " << seconds_text(sweep_s)
             << ", workers " << o.workers << ")\n\n"
             << "  Remember: short, small runs; the numbers are illustrative only.\n"

@@ -2,7 +2,8 @@
 # `chute demo --quick`: the README's first command, cut to two runs of 5 time units. It must exit
 # 0 and write the sweep's index (every run done), calibration.toml, compare.json and, when
 # /usr/bin/python3 has nbconvert, the figures as PNG; a second invocation reuses the runs (their
-# files are not rewritten) and prints the same table. A bad option is refused with exit 2.
+# files are not rewritten) and prints the same table. Without notebooks the figures are skipped
+# (exit 0); a notebook that fails is a broken pipeline (exit 1); a bad option is exit 2.
 set -u
 chute=$(realpath "$1")
 fail=0
@@ -76,12 +77,35 @@ grep -q "2 of 2 runs done" demo2.log || bad "the second demo does not report 2 o
 diff <(grep -E '^  r000[01]_' demo1.log) <(grep -E '^  r000[01]_' demo2.log) > /dev/null \
   || bad "the second demo's table differs: $(diff <(grep -E '^  r000' demo1.log) <(grep -E '^  r000' demo2.log))"
 
-# --- 3. bad usage: exit 2, nothing run ---------------------------------------------------------
+# --- 3. figures: no notebooks is a skip (exit 0); a notebook that fails breaks the pipeline (1) -
+mkdir nonb
+CHUTE_NOTEBOOKS=$tmp/nonb "$chute" demo --quick --out out > demo4.log 2>&1
+rc=$?
+[[ $rc -eq 0 ]] || bad "no notebooks: exit $rc, wanted 0 (a skip): $(tail -n 20 demo4.log)"
+grep -q "figures skipped" demo4.log || bad "no notebooks, and the demo does not say figures are skipped"
+if $py -c "import nbconvert, ipykernel" 2>/dev/null; then
+  mkdir badnb
+  $py - badnb/paper_friction.ipynb <<'PY'
+import json, sys
+cell = {"cell_type": "code", "metadata": {}, "execution_count": None, "outputs": [],
+        "source": ["raise RuntimeError('a broken notebook')"]}
+nb = {"cells": [cell], "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3",
+      "language": "python"}}, "nbformat": 4, "nbformat_minor": 5}
+json.dump(nb, open(sys.argv[1], "w"))
+PY
+  CHUTE_NOTEBOOKS=$tmp/badnb "$chute" demo --quick --out out > demo5.log 2>&1
+  rc=$?
+  [[ $rc -eq 1 ]] || bad "a failing notebook: exit $rc, wanted 1: $(tail -n 20 demo5.log)"
+  grep -q "notebook paper_friction failed" demo5.log || bad "the failing notebook is not named"
+  [[ -s out/compare.json ]] || bad "a failing notebook: the steps before it did not run"
+fi
+
+# --- 4. bad usage: exit 2, nothing run ---------------------------------------------------------
 "$chute" demo --quick --out bad --workers 0 > demo3.log 2>&1
 rc=$?
 [[ $rc -eq 2 ]] || bad "--workers 0: exit $rc, wanted 2"
 grep -q "workers" demo3.log || bad "--workers 0: the message does not name the option"
 [[ ! -e bad/sweep_quick ]] || bad "--workers 0 ran something"
 
-[[ $fail -eq 0 ]] && echo "ok   chute demo --quick: files, reuse, bad usage"
+[[ $fail -eq 0 ]] && echo "ok   chute demo --quick: files, reuse, skipped and failing figures, bad usage"
 exit $fail
