@@ -16,31 +16,6 @@ namespace h5 = chute::dem::h5;
 
 namespace {
 
-dem::RunOptions options(const fs::path& out, std::vector<std::string> sets) {
-  dem::RunOptions o;
-  o.output = out.string();
-  o.overrides = std::move(sets);
-  o.quiet = true;
-  return o;
-}
-
-dem::RunControl quiet_control() {
-  dem::RunControl c;
-  c.handle_signals = false;
-  return c;
-}
-
-std::vector<double> dataset(const fs::path& file, const std::string& name) {
-  h5::Quiet q;
-  auto f = h5::open_file(file.string(), false);
-  return h5::read<double>(f.id(), name);
-}
-
-bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() &&
-         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
-}
-
 std::vector<std::string> export_scene() {
   auto s = test::tiny_channel(0.6);
   s.push_back("geometry.holdup=2");
@@ -55,7 +30,8 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
           "[dem][run][export]") {
   const fs::path dir = test::scratch("export");
   const fs::path run = dir / "run.h5", out = dir / "summary.h5";
-  REQUIRE(dem::run_scene(options(run, export_scene()), quiet_control()).state == "finished");
+  REQUIRE(dem::run_scene(test::run_options(run, export_scene()), test::quiet_control()).state ==
+          "finished");
   dem::io::export_run(run.string(), out.string(), {});
 
   const auto a = runfile::read_run_summary(run.string());
@@ -67,10 +43,10 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
     INFO(k);
     CHECK(std::memcmp(&b.scalars.at(k).value, &v.value, sizeof(double)) == 0);
   }
-  for (const auto& [k, v] : a.profiles) CHECK(bitwise_equal(b.profiles.at(k), v));
+  for (const auto& [k, v] : a.profiles) CHECK(test::bitwise_equal(b.profiles.at(k), v));
   for (const char* name :
        {"fields/phi", "fields/vx", "fields/T", "fields/vorticity", "observables/V_L/value"})
-    CHECK(bitwise_equal(dataset(out, name), dataset(run, name)));
+    CHECK(test::bitwise_equal(test::dataset<double>(out, name), test::dataset<double>(run, name)));
   {
     h5::Quiet q;
     auto f = h5::open_file(out.string(), false);
@@ -98,9 +74,9 @@ TEST_CASE("an interrupted run cannot be exported (its checkpoint is what a resum
           "[dem][run][export]") {
   const fs::path dir = test::scratch("export_running");
   const fs::path run = dir / "run.h5";
-  dem::RunControl stop = quiet_control();
+  dem::RunControl stop = test::quiet_control();
   stop.stop_after_time = 0.2;
-  REQUIRE(dem::run_scene(options(run, export_scene()), stop).state == "running");
+  REQUIRE(dem::run_scene(test::run_options(run, export_scene()), stop).state == "running");
   CHECK_THROWS_WITH(dem::io::export_run(run.string(), (dir / "x.h5").string(), {}),
                     Catch::Contains("still running"));
   CHECK_FALSE(fs::exists(dir / "x.h5"));
@@ -115,19 +91,19 @@ TEST_CASE("a resume may move the cap of an until_steady run, and nothing else",
   sets.push_back("run.max_duration=5");
   sets.push_back("run.steady_window=100"); // never steady within the test
   sets.push_back("run.average_window=0.3");
-  dem::RunControl stop = quiet_control();
+  dem::RunControl stop = test::quiet_control();
   stop.stop_after_time = 0.5;
-  REQUIRE(dem::run_scene(options(run, sets), stop).state == "running");
+  REQUIRE(dem::run_scene(test::run_options(run, sets), stop).state == "running");
 
   dem::RunOptions res;
   res.resume = run.string();
   res.quiet = true;
   res.overrides = {"grain.friction=0.1"};
-  CHECK_THROWS_WITH(dem::run_scene(res, quiet_control()),
+  CHECK_THROWS_WITH(dem::run_scene(res, test::quiet_control()),
                     Catch::Contains("cannot change on a resume") &&
                         Catch::Contains("run.max_duration"));
   res.overrides = {"run.max_duration=abc"};
-  CHECK_THROWS_AS(dem::run_scene(res, quiet_control()), InputError);
+  CHECK_THROWS_AS(dem::run_scene(res, test::quiet_control()), InputError);
 
   // The new cap (0.6) lies inside the last averaging window: the fallback average still gets
   // a full window, from the resume point. Also for a cap already passed (0.3, on a copy).
@@ -137,13 +113,13 @@ TEST_CASE("a resume may move the cap of an until_steady run, and nothing else",
     dem::RunOptions now = res;
     now.resume = passed.string();
     now.overrides = {"run.max_duration=0.3"};
-    const auto r = dem::run_scene(now, quiet_control());
+    const auto r = dem::run_scene(now, test::quiet_control());
     CHECK(r.state == "finished");
     CHECK(r.time == Approx(0.5 + 0.3).margin(2e-3));
     CHECK(std::isfinite(runfile::read_run_summary(passed.string()).value("V_L")));
   }
   res.overrides = {"run.max_duration=0.6"};
-  const auto r = dem::run_scene(res, quiet_control());
+  const auto r = dem::run_scene(res, test::quiet_control());
   CHECK(r.state == "finished");
   CHECK(r.time == Approx(0.5 + 0.3).margin(2e-3));
   const auto s = runfile::read_run_summary(run.string());

@@ -16,33 +16,6 @@ namespace h5 = chute::dem::h5;
 
 namespace {
 
-dem::RunOptions options(const fs::path& out, std::vector<std::string> sets) {
-  dem::RunOptions o;
-  o.output = out.string();
-  o.overrides = std::move(sets);
-  o.quiet = true;
-  return o;
-}
-
-dem::RunControl quiet_control() {
-  dem::RunControl c;
-  c.handle_signals = false;
-  return c;
-}
-
-template <class T>
-std::vector<T> dataset(const fs::path& file, const std::string& name) {
-  h5::Quiet q;
-  auto f = h5::open_file(file.string(), false);
-  return h5::read<T>(f.id(), name);
-}
-
-// Exact equality of two double arrays, NaN-safe (bitwise).
-bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() &&
-         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
-}
-
 std::vector<std::string> resume_scene() {
   // A denser channel (H = 2, 138 grains) so contacts, history and list rebuilds all matter.
   auto s = test::tiny_channel(1.5);
@@ -59,13 +32,13 @@ std::vector<std::string> resume_scene() {
 TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem][run][resume]") {
   const fs::path dir = test::scratch("resume");
   const fs::path a = dir / "a.h5", b = dir / "b.h5";
-  const auto ra = dem::run_scene(options(a, resume_scene()), quiet_control());
+  const auto ra = dem::run_scene(test::run_options(a, resume_scene()), test::quiet_control());
   REQUIRE(ra.state == "finished");
   REQUIRE(ra.interrupted_by == 0);
 
-  dem::RunControl stop = quiet_control();
+  dem::RunControl stop = test::quiet_control();
   stop.stop_after_time = 0.7; // mid-run, between checkpoints, inside no output step in particular
-  const auto rb = dem::run_scene(options(b, resume_scene()), stop);
+  const auto rb = dem::run_scene(test::run_options(b, resume_scene()), stop);
   REQUIRE(rb.interrupted_by == -1);
   REQUIRE(rb.state == "running");
   CHECK(rb.time < ra.time);
@@ -74,7 +47,7 @@ TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem
   dem::RunOptions res;
   res.resume = b.string();
   res.quiet = true;
-  const auto rc = dem::run_scene(res, quiet_control());
+  const auto rc = dem::run_scene(res, test::quiet_control());
   REQUIRE(rc.state == "finished");
   CHECK(rc.step == ra.step);
 
@@ -86,40 +59,42 @@ TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem
         "observables/force_base/value", "observables/force_wall_low/value",
         "checkpoint/driver/vl_samples"}) {
     INFO(name);
-    CHECK(bitwise_equal(dataset<double>(a, name), dataset<double>(b, name)));
+    CHECK(test::bitwise_equal(test::dataset<double>(a, name), test::dataset<double>(b, name)));
   }
-  CHECK(dataset<std::int32_t>(a, "checkpoint/img_x") ==
-        dataset<std::int32_t>(b, "checkpoint/img_x"));
-  CHECK(dataset<std::uint32_t>(a, "checkpoint/list/j") ==
-        dataset<std::uint32_t>(b, "checkpoint/list/j"));
+  CHECK(test::dataset<std::int32_t>(a, "checkpoint/img_x") ==
+        test::dataset<std::int32_t>(b, "checkpoint/img_x"));
+  CHECK(test::dataset<std::uint32_t>(a, "checkpoint/list/j") ==
+        test::dataset<std::uint32_t>(b, "checkpoint/list/j"));
   const auto sa = runfile::read_run_summary(a.string()), sb = runfile::read_run_summary(b.string());
   CHECK(sa.value("V_L") == sb.value("V_L"));
   CHECK(sa.stderr_of("V_L") == sb.stderr_of("V_L"));
   CHECK(sa.duration == sb.duration);
   // The snapshots: every 0.25 plus the final one, each exactly once.
-  CHECK(dataset<double>(a, "particles/all/position/time").size() == 7);
+  CHECK(test::dataset<double>(a, "particles/all/position/time").size() == 7);
 }
 
 TEST_CASE("resume refuses a finished run, a scene override and a foreign file",
           "[dem][run][resume]") {
   const fs::path dir = test::scratch("resume_refuse");
   const fs::path a = dir / "a.h5";
-  dem::run_scene(options(a, test::tiny_channel(0.2)), quiet_control());
+  dem::run_scene(test::run_options(a, test::tiny_channel(0.2)), test::quiet_control());
   dem::RunOptions res;
   res.resume = a.string();
   res.quiet = true;
-  CHECK_THROWS_AS(dem::run_scene(res, quiet_control()), InputError); // finished
+  CHECK_THROWS_AS(dem::run_scene(res, test::quiet_control()), InputError); // finished
   res.overrides = {"run.duration=5"};
-  CHECK_THROWS_AS(dem::run_scene(res, quiet_control()), InputError);
+  CHECK_THROWS_AS(dem::run_scene(res, test::quiet_control()), InputError);
   res.overrides.clear();
   { std::ofstream(dir / "junk.h5") << "not hdf5"; }
   res.resume = (dir / "junk.h5").string();
-  CHECK_THROWS_AS(dem::run_scene(res, quiet_control()), InputError);
+  CHECK_THROWS_AS(dem::run_scene(res, test::quiet_control()), InputError);
   // An existing output is not overwritten without --overwrite.
-  CHECK_THROWS_AS(dem::run_scene(options(a, test::tiny_channel(0.2)), quiet_control()), InputError);
-  dem::RunControl ow = quiet_control();
+  CHECK_THROWS_AS(
+      dem::run_scene(test::run_options(a, test::tiny_channel(0.2)), test::quiet_control()),
+      InputError);
+  dem::RunControl ow = test::quiet_control();
   ow.overwrite = true;
-  CHECK(dem::run_scene(options(a, test::tiny_channel(0.2)), ow).state == "finished");
+  CHECK(dem::run_scene(test::run_options(a, test::tiny_channel(0.2)), ow).state == "finished");
 }
 
 TEST_CASE("until_steady: a settling pile is steady, then averaged over run.average_window",
@@ -131,7 +106,7 @@ TEST_CASE("until_steady: a settling pile is steady, then averaged over run.avera
         "run.steady_tolerance=0.05", "run.average_window=0.5", "run.max_duration=30",
         "output.series_interval=0.05", "initial.speed=0.1"})
     sets.push_back(s);
-  const auto r = dem::run_scene(options(dir / "s.h5", sets), quiet_control());
+  const auto r = dem::run_scene(test::run_options(dir / "s.h5", sets), test::quiet_control());
   REQUIRE(r.state == "steady");
   CHECK(r.steady);
   CHECK(r.steady_since >= 1.0);
@@ -151,7 +126,7 @@ TEST_CASE("until_steady: not steady by the cap is averaged anyway and marked not
   for (const char* s : {"run.mode=\"until_steady\"", "run.steady_window=100",
                         "run.average_window=0.4", "run.max_duration=1.0"})
     sets.push_back(s);
-  const auto r = dem::run_scene(options(dir / "n.h5", sets), quiet_control());
+  const auto r = dem::run_scene(test::run_options(dir / "n.h5", sets), test::quiet_control());
   CHECK(r.state == "finished");
   CHECK_FALSE(r.steady);
   const auto s = runfile::read_run_summary((dir / "n.h5").string());

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,11 +15,42 @@
 #include <vector>
 
 #include "chute/dem/io/h5.hpp"
+#include "chute/dem/run_session.hpp"
 #include "test_helpers.hpp"
 
 namespace chute::test {
 
 namespace fs = std::filesystem;
+
+/// In-process run options: output file, scene overrides, no progress output.
+inline dem::RunOptions run_options(const fs::path& out, std::vector<std::string> sets) {
+  dem::RunOptions o;
+  o.output = out.string();
+  o.overrides = std::move(sets);
+  o.quiet = true;
+  return o;
+}
+
+/// A run control that leaves the process's signal handlers alone.
+inline dem::RunControl quiet_control() {
+  dem::RunControl c;
+  c.handle_signals = false;
+  return c;
+}
+
+/// A whole dataset of a run file.
+template <class T>
+std::vector<T> dataset(const fs::path& file, const std::string& name) {
+  dem::h5::Quiet q;
+  auto f = dem::h5::open_file(file.string(), false);
+  return dem::h5::read<T>(f.id(), name);
+}
+
+/// Exact equality of two double arrays, NaN-safe (bitwise).
+inline bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
 
 /// A small channel with side walls: L = W = 6, H = 1 (69 grains), serial.
 inline std::vector<std::string> tiny_channel(double duration) {
