@@ -123,11 +123,11 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   auto loop = make_force_loop(scene, c);
   const int nt = sim.threads();
   const std::size_t n = st.particles.size();
-  std::vector<std::vector<Vec3>> tf(nt > 1 ? nt : 0, std::vector<Vec3>(n)),
-      tt(nt > 1 ? nt : 0, std::vector<Vec3>(n));
   const Periodicity box = sim.box();
   const Vec3 g = sim.gravity();
-  ForceLoopContext ctx{st, box, g, c.dt, nt, tf, tt};
+  ThreadWork work;
+  work.prepare(st.list, n, nt);
+  ForceLoopContext ctx{st, box, g, c.dt, work};
   StepTally tally;
   loop->compute(ctx, &tally, nullptr);
   const std::size_t contacts = tally.pair_contacts + tally.wall_contacts;
@@ -139,7 +139,7 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   Particles q = st.particles;
   NeighbourList nl = st.list;
   c0 = cpu_seconds();
-  for (std::uint64_t r = 0; r < reps; ++r) nl.rebuild(q, box, scene.skin, loop->has_history());
+  for (std::uint64_t r = 0; r < reps; ++r) nl.rebuild(q, box, scene.skin, loop->has_history(), nt);
   const double t_rebuild = (cpu_seconds() - c0) / double(reps);
   const double run_seconds = run_cpu_seconds / double(nt);
   const double force_share = t_force * double(steps) / run_seconds;

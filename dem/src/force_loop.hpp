@@ -6,20 +6,64 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "chute/dem/contact/contact_law.hpp"
 #include "chute/dem/simulation.hpp"
 
 namespace chute::dem {
 
+/// How the grains are shared among threads: contiguous index ranges of about equal work (list
+/// entries plus wall checks), cut again after every list rebuild. Each pair is listed once, with
+/// j > i, so a thread writes the forces of its own range directly and those of partners beyond
+/// its range into its own buffer; after a barrier every thread adds the earlier threads' buffers
+/// into its range, in thread order, and zeroes them again. Deterministic for a thread count;
+/// nothing of it is used with one thread, where the loop writes the forces directly.
+struct ThreadWork {
+  int threads = 1;
+  std::vector<std::size_t> begin;      ///< threads + 1 range bounds
+  std::vector<std::size_t> reach;      ///< per thread: 1 + the largest partner index it lists
+  std::vector<std::vector<Vec3>> f, t; ///< per-thread buffers, zero between evaluations
+
+  /// Cuts the ranges for the list as it is now (call after every rebuild or state load).
+  void prepare(const NeighbourList& nl, std::size_t n, int nt) {
+    threads = std::max(1, nt);
+    begin.assign(threads + 1, n);
+    begin[0] = 0;
+    reach.assign(threads, 0);
+    if (threads == 1 || n == 0) {
+      f.clear();
+      t.clear();
+      return;
+    }
+    // Walls and the per-grain bookkeeping cost about as much as a few list entries.
+    constexpr std::uint64_t kPerGrain = 4;
+    const std::uint64_t total = std::uint64_t(nl.offsets[n]) + kPerGrain * n;
+    std::uint64_t done = 0;
+    int k = 1;
+    for (std::size_t i = 0; i < n && k < threads; ++i) {
+      done += std::uint64_t(nl.offsets[i + 1] - nl.offsets[i]) + kPerGrain;
+      while (k < threads && done * std::uint64_t(threads) >= total * std::uint64_t(k))
+        begin[k++] = i + 1;
+    }
+    for (int k2 = 0; k2 < threads; ++k2)
+      for (std::size_t i = begin[k2]; i < begin[k2 + 1]; ++i)
+        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
+          reach[k2] = std::max<std::size_t>(reach[k2], nl.entries[e].j + 1);
+    if (f.size() != std::size_t(threads) || (threads && f[0].size() != n)) {
+      f.assign(threads, std::vector<Vec3>(n));
+      t.assign(threads, std::vector<Vec3>(n));
+    }
+  }
+};
+
 struct ForceLoopContext {
   EngineState& state;
   const Periodicity& box;
   const Vec3& gravity;
   double dt;
-  int threads;
-  std::vector<std::vector<Vec3>>& thread_f; // per-thread force/torque buffers (threads > 1)
-  std::vector<std::vector<Vec3>>& thread_t;
+  ThreadWork& work; // prepared for the current list
 };
 
 class ForceLoop {
@@ -45,8 +89,10 @@ public:
 
   void compute(ForceLoopContext& ctx, StepTally* tally,
                std::vector<ContactRecord>* records) override {
-    if (tally || records) run<true>(ctx, tally, records);
-    else run<false>(ctx, nullptr, nullptr);
+    if (tally || records)
+      run<true>(ctx, tally, records);
+    else
+      run<false>(ctx, nullptr, nullptr);
   }
 
 private:
@@ -54,12 +100,8 @@ private:
   void run(ForceLoopContext& ctx, StepTally* tally, std::vector<ContactRecord>* records) {
     Particles& p = ctx.state.particles;
     NeighbourList& nl = ctx.state.list;
-    const std::size_t n = p.size();
-    const int nt = ctx.threads;
-    for (std::size_t i = 0; i < n; ++i) {
-      p.f[i] = p.m[i] * ctx.gravity;
-      p.t[i] = Vec3{};
-    }
+    ThreadWork& work = ctx.work;
+    const int nt = work.threads;
     // Per-thread partial sums, reduced in thread order: deterministic for a given thread count.
     struct Partial {
       std::array<Vec3, 3> wall_force{};
@@ -71,21 +113,24 @@ private:
     const double L = ctx.box.length, W = ctx.box.width;
     const double dt = ctx.dt;
 
-#pragma omp parallel num_threads(nt)
+#pragma omp parallel num_threads(nt) if (nt > 1)
     {
-      const int tid = omp_get_thread_num();
-      Vec3* F = nt > 1 ? ctx.thread_f[tid].data() : p.f.data();
-      Vec3* T = nt > 1 ? ctx.thread_t[tid].data() : p.t.data();
-      if (nt > 1) {
-        std::fill(ctx.thread_f[tid].begin(), ctx.thread_f[tid].end(), Vec3{});
-        std::fill(ctx.thread_t[tid].begin(), ctx.thread_t[tid].end(), Vec3{});
-      }
+      const int tid = nt > 1 ? omp_get_thread_num() : 0;
+      const std::size_t lo = work.begin[tid], hi = work.begin[tid + 1];
+      Vec3* const F = p.f.data();
+      Vec3* const T = p.t.data();
+      // Partners beyond this thread's range go to its buffer (with one thread there are none).
+      Vec3* const BF = nt > 1 ? work.f[tid].data() : F;
+      Vec3* const BT = nt > 1 ? work.t[tid].data() : T;
       [[maybe_unused]] Partial* part = Measure ? &partial[tid] : nullptr;
       double* diss = nullptr;
       if constexpr (Measure) diss = &part->dissipated;
+      for (std::size_t i = lo; i < hi; ++i) {
+        F[i] = p.m[i] * ctx.gravity;
+        T[i] = Vec3{};
+      }
 
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = lo; i < hi; ++i) {
         const Vec3 xi = p.x[i], vi = p.v[i], wi = p.w[i];
         const double ri = p.r[i], mi = p.m[i];
         for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
@@ -107,12 +152,13 @@ private:
           Vec3* xi_hist = nullptr;
           if constexpr (Tangential::kHasHistory) xi_hist = &nl.history[e];
           const ContactForce cf = pair_.evaluate(nrm, delta, v_rel, m_eff, dt, xi_hist, diss);
+          const bool own = j < hi;
           F[i] += cf.total;
-          F[j] -= cf.total;
+          (own ? F : BF)[j] -= cf.total;
           if constexpr (Tangential::kHasTorque) {
             const Vec3 tq = cross(nrm, cf.tangential);
             T[i] -= ri * tq;
-            T[j] -= p.r[j] * tq;
+            (own ? T : BT)[j] -= p.r[j] * tq;
           }
           if constexpr (Measure) {
             ++part->pair_contacts;
@@ -120,27 +166,35 @@ private:
             part->elastic += pair_.normal.elastic_energy(delta);
             if constexpr (Tangential::kHasHistory)
               part->elastic += pair_.tangential.elastic_energy(*xi_hist);
-            if (records) part->records.push_back({std::uint32_t(i), std::int32_t(j), xi, xj, cf.total});
+            if (records)
+              part->records.push_back({std::uint32_t(i), std::int32_t(j), xi, xj, cf.total});
           }
         }
         // Walls: bodies of infinite radius and mass at rest, the same law with its own constants.
         wall_contact<Measure>(p, i, kBase, Vec3{0, 0, 1}, ri - xi.z, F, T, diss, part, records,
                               ctx.state.wall_history, dt);
         if constexpr (SideWalls) {
-          wall_contact<Measure>(p, i, kWallLow, Vec3{0, 1, 0}, ri - xi.y, F, T, diss, part,
+          wall_contact<Measure>(p, i, kWallLow, Vec3{0, 1, 0}, ri - xi.y, F, T, diss, part, records,
+                                ctx.state.wall_history, dt);
+          wall_contact<Measure>(p, i, kWallHigh, Vec3{0, -1, 0}, ri - (W - xi.y), F, T, diss, part,
                                 records, ctx.state.wall_history, dt);
-          wall_contact<Measure>(p, i, kWallHigh, Vec3{0, -1, 0}, ri - (W - xi.y), F, T, diss,
-                                part, records, ctx.state.wall_history, dt);
         }
       }
       if (nt > 1) {
 #pragma omp barrier
-#pragma omp for schedule(static)
-        for (std::size_t i = 0; i < n; ++i)
-          for (int k = 0; k < nt; ++k) {
-            p.f[i] += ctx.thread_f[k][i];
-            p.t[i] += ctx.thread_t[k][i];
+        for (int k = 0; k < tid; ++k) { // only earlier threads list partners in this range
+          const std::size_t stop = std::min(hi, work.reach[k]);
+          Vec3* const bf = work.f[k].data();
+          Vec3* const bt = work.t[k].data();
+          for (std::size_t i = lo; i < stop; ++i) {
+            F[i] += bf[i];
+            bf[i] = Vec3{};
+            if constexpr (Tangential::kHasTorque) {
+              T[i] += bt[i];
+              bt[i] = Vec3{};
+            }
           }
+        }
       }
     }
     if constexpr (Measure) {
@@ -178,9 +232,11 @@ private:
       ++part->wall_contacts;
       part->max_overlap = std::max(part->max_overlap, delta);
       part->elastic += wall_.normal.elastic_energy(delta);
-      if constexpr (Tangential::kHasHistory) part->elastic += wall_.tangential.elastic_energy(*xi_hist);
+      if constexpr (Tangential::kHasHistory)
+        part->elastic += wall_.tangential.elastic_energy(*xi_hist);
       if (records)
-        part->records.push_back({std::uint32_t(i), -1 - wall, p.x[i], p.x[i] - (ri - delta) * nrm, cf.total});
+        part->records.push_back(
+            {std::uint32_t(i), -1 - wall, p.x[i], p.x[i] - (ri - delta) * nrm, cf.total});
     }
   }
 

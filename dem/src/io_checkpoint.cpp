@@ -111,7 +111,15 @@ EngineState load_engine_state(hid_t g) {
   nl.entries.resize(M);
   for (std::size_t e = 0; e < M; ++e) {
     if (ej[e] >= N) throw InputError("the checkpoint's neighbour list names a grain out of range");
-    nl.entries[e] = {ej[e], es[4 * e], es[4 * e + 1], es[4 * e + 2], es[4 * e + 3]};
+    const std::int32_t sx = es[4 * e], sy = es[4 * e + 1], kx = es[4 * e + 2], ky = es[4 * e + 3];
+    if (sx < -1 || sx > 1 || sy < -1 || sy > 1 || ky != static_cast<std::int16_t>(ky))
+      throw InputError("the checkpoint's neighbour list has an image index out of range");
+    PairEntry& en = nl.entries[e];
+    en.j = ej[e];
+    en.kx = kx;
+    en.ky = static_cast<std::int16_t>(ky);
+    en.sx = static_cast<std::int8_t>(sx);
+    en.sy = static_cast<std::int8_t>(sy);
   }
   nl.history = get_vec3(lg.id(), "history", M, true);
   nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+
+#include <omp.h>
 
 namespace chute::dem {
 namespace {
@@ -28,8 +31,9 @@ bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
 
 } // namespace
 
-bool NeighbourList::needs_rebuild(const Particles& p) const noexcept {
+bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcept {
   if (x_at_rebuild.size() != p.size()) return true;
+  const long n = static_cast<long>(p.size());
   const double lim2 = 0.25 * skin * skin;
   // Verlet's criterion up to a common streamwise shift c: |d_i - d_j| <= |d_i - c| + |d_j - c|
   // for any c, so no pair can have closed in by more than the skin while every grain stays
@@ -37,25 +41,35 @@ bool NeighbourList::needs_rebuild(const Particles& p) const noexcept {
   // every grain, and do not care. A fast chute moves as a sheared plug (D's per hundred steps
   // at V_L ~ 20) while grains barely move relative to each other: the midrange shift makes the
   // rebuild rate follow the shear, not the speed (LAMMPS's criterion follows the speed).
+  // min, max and "any" are exact in any order: the answer does not depend on the threads.
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(min                       \
+                                                                         : lo)                     \
+    reduction(max                                                                                  \
+              : hi) if (threads > 1)
+  for (long i = 0; i < n; ++i) {
     const double dx = p.x[i].x - x_at_rebuild[i].x;
     lo = std::min(lo, dx);
     hi = std::max(hi, dx);
   }
-  const double c = p.size() ? 0.5 * (lo + hi) : 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const double c = n ? 0.5 * (lo + hi) : 0.0;
+  int moved = 0;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(| : moved) if (threads > 1)
+  for (long i = 0; i < n; ++i) {
     Vec3 d = p.x[i] - x_at_rebuild[i];
     d.x -= c;
-    if (norm2(d) > lim2) return true;
+    moved |= norm2(d) > lim2;
   }
-  return false;
+  return moved != 0;
 }
 
-void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, bool keep_history) {
+void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, bool keep_history,
+                            int threads) {
+  threads = std::max(1, threads);
   skin = skin_;
   const std::size_t n = p.size();
   // Wrap into the periodic box; the image counters keep unwrapped positions recoverable.
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (std::size_t i = 0; i < n; ++i) {
     const double sx = std::floor(p.x[i].x / box.length);
     if (sx != 0.0) {
@@ -92,6 +106,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     iz = std::clamp<std::int64_t>(iz, -kZOffset + 1, (std::int64_t(1) << 40));
   };
   keyed_.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (std::size_t i = 0; i < n; ++i) {
     int ix, iy;
     std::int64_t iz;
@@ -109,57 +124,83 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     }
   cell_start.push_back(static_cast<std::uint32_t>(n));
 
+  // Each grain's entries depend on nothing but the grain: threads take contiguous ranges and
+  // their parts are joined in order, so the list is the serial one.
   std::vector<std::uint32_t> new_offsets(n + 1, 0);
+  std::vector<std::vector<PairEntry>> parts(threads);
+  bool ky_overflow = false;
+#pragma omp parallel num_threads(threads) if (threads > 1) reduction(|| : ky_overflow)
+  {
+    const int tid = threads > 1 ? omp_get_thread_num() : 0;
+    const std::size_t i0 = n * tid / threads, i1 = n * (tid + 1) / threads;
+    std::vector<PairEntry>& out = parts[tid];
+    out.reserve((entries.size() + n) / threads + 16);
+    std::vector<PairEntry> mine;
+    for (std::size_t i = i0; i < i1; ++i) {
+      mine.clear();
+      int ix, iy;
+      std::int64_t iz;
+      cell_of(p.x[i], ix, iy, iz);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy) {
+          int jy = iy + dy, sy = 0;
+          if (jy < 0 || jy >= g.ny) {
+            if (!g.periodic_y) continue;
+            sy = jy < 0 ? -1 : 1;
+            jy -= sy * g.ny;
+          }
+          for (int dx = -1; dx <= 1; ++dx) {
+            int jx = ix + dx, sx = 0;
+            if (jx < 0 || jx >= g.nx) {
+              sx = jx < 0 ? -1 : 1;
+              jx -= sx * g.nx;
+            }
+            const std::int64_t key = g.key(jx, jy, iz + dz);
+            const auto it = std::lower_bound(cell_keys.begin(), cell_keys.end(), key);
+            if (it == cell_keys.end() || *it != key) continue;
+            const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
+            for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+              const std::uint32_t j = keyed_[a].second;
+              if (j <= i) continue;
+              const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
+              const double cut = p.r[i] + p.r[j] + skin;
+              if (norm2(p.x[i] - xj) >= cut * cut) continue;
+              PairEntry e;
+              e.j = j;
+              e.sx = sx;
+              e.sy = sy;
+              e.kx = sx - p.img_x[j] + p.img_x[i];
+              const int ky = sy - p.img_y[j] + p.img_y[i];
+              if (ky != static_cast<std::int16_t>(ky)) ky_overflow = true;
+              e.ky = static_cast<std::int16_t>(ky);
+              mine.push_back(e);
+            }
+          }
+        }
+      std::sort(mine.begin(), mine.end(), entry_less);
+      new_offsets[i + 1] = static_cast<std::uint32_t>(mine.size());
+      out.insert(out.end(), mine.begin(), mine.end());
+    }
+  }
+  if (ky_overflow) // two neighbours 32768 y periods apart in unwrapped coordinates
+    throw std::runtime_error("neighbour list: transverse image index beyond +-32767 periods "
+                             "(geometry.y_period too small for this run's length)");
+  for (std::size_t i = 0; i < n; ++i) new_offsets[i + 1] += new_offsets[i];
   std::vector<PairEntry> new_entries;
-  new_entries.reserve(entries.size() + n);
-  std::vector<PairEntry> mine;
-  for (std::size_t i = 0; i < n; ++i) {
-    mine.clear();
-    int ix, iy;
-    std::int64_t iz;
-    cell_of(p.x[i], ix, iy, iz);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy) {
-        int jy = iy + dy, sy = 0;
-        if (jy < 0 || jy >= g.ny) {
-          if (!g.periodic_y) continue;
-          sy = jy < 0 ? -1 : 1;
-          jy -= sy * g.ny;
-        }
-        for (int dx = -1; dx <= 1; ++dx) {
-          int jx = ix + dx, sx = 0;
-          if (jx < 0 || jx >= g.nx) {
-            sx = jx < 0 ? -1 : 1;
-            jx -= sx * g.nx;
-          }
-          const std::int64_t key = g.key(jx, jy, iz + dz);
-          const auto it = std::lower_bound(cell_keys.begin(), cell_keys.end(), key);
-          if (it == cell_keys.end() || *it != key) continue;
-          const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
-          for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-            const std::uint32_t j = keyed_[a].second;
-            if (j <= i) continue;
-            const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
-            const double cut = p.r[i] + p.r[j] + skin;
-            if (norm2(p.x[i] - xj) >= cut * cut) continue;
-            PairEntry e;
-            e.j = j;
-            e.sx = sx;
-            e.sy = sy;
-            e.kx = sx - p.img_x[j] + p.img_x[i];
-            e.ky = sy - p.img_y[j] + p.img_y[i];
-            mine.push_back(e);
-          }
-        }
-      }
-    std::sort(mine.begin(), mine.end(), entry_less);
-    new_offsets[i + 1] = new_offsets[i] + static_cast<std::uint32_t>(mine.size());
-    new_entries.insert(new_entries.end(), mine.begin(), mine.end());
+  if (threads == 1) {
+    new_entries = std::move(parts[0]); // no second copy of the list at the peak
+  } else {
+    new_entries.reserve(new_offsets[n]);
+    for (auto& part : parts) {
+      new_entries.insert(new_entries.end(), part.begin(), part.end());
+      std::vector<PairEntry>().swap(part);
+    }
   }
 
   if (keep_history) {
     std::vector<Vec3> new_history(new_entries.size());
     if (offsets.size() == n + 1 && history.size() == entries.size()) {
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
       for (std::size_t i = 0; i < n; ++i) { // both sides sorted by (j, kx, ky): merge
         std::uint32_t a = offsets[i], b = new_offsets[i];
         while (a < offsets[i + 1] && b < new_offsets[i + 1]) {

@@ -25,45 +25,50 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
   const std::size_t n = state_.particles.size();
   if (loop_->has_history())
     for (auto& h : state_.wall_history) h.assign(n, Vec3{});
-  state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history());
-  size_thread_buffers();
+  work_ = std::make_unique<ThreadWork>();
+  state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history(), threads_);
   compute_forces(nullptr, nullptr);
 }
 
 Simulation::~Simulation() = default;
 
-std::string Simulation::force_loop_name() const { return loop_->name(); }
+std::string Simulation::force_loop_name() const {
+  return loop_->name();
+}
 
-void Simulation::size_thread_buffers() {
-  // Per-thread force/torque buffers exist only with more than one thread; the number of grains
-  // changes only when a state is loaded, so this is set up there, not per step.
-  thread_f_.assign(threads_ > 1 ? threads_ : 0, std::vector<Vec3>(state_.particles.size()));
-  thread_t_.assign(threads_ > 1 ? threads_ : 0, std::vector<Vec3>(state_.particles.size()));
+void Simulation::prepare_threads() {
+  work_->prepare(state_.list, state_.particles.size(), threads_);
+  work_for_rebuild_ = state_.list.rebuild_count;
 }
 
 void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records) {
-  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, threads_, thread_f_, thread_t_};
+  if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
+  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_};
   loop_->compute(ctx, tally, records);
 }
 
 void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   Particles& p = state_.particles;
-  const std::size_t n = p.size();
+  const long n = static_cast<long>(p.size());
   const double h = 0.5 * contacts_.dt, dt = contacts_.dt;
-  // Velocity Verlet: half kick, drift, forces at the new positions, half kick.
-  for (std::size_t i = 0; i < n; ++i) {
+  const int nt = threads_;
+  // Velocity Verlet: half kick, drift, forces at the new positions, half kick. Grain by grain,
+  // so splitting the loops among threads changes no bit.
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
+  for (long i = 0; i < n; ++i) {
     p.v[i] += (h * p.inv_m[i]) * p.f[i];
     p.x[i] += dt * p.v[i];
+    if (rotation_) p.w[i] += (h * p.inv_i[i]) * p.t[i];
   }
-  if (rotation_)
-    for (std::size_t i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
-  if (forced || (forced_rebuild_ == 0 && state_.list.needs_rebuild(p)))
-    state_.list.rebuild(p, box_, scene_.skin, loop_->has_history());
+  if (forced || (forced_rebuild_ == 0 && state_.list.needs_rebuild(p, nt)))
+    state_.list.rebuild(p, box_, scene_.skin, loop_->has_history(), nt);
   compute_forces(tally, records);
-  for (std::size_t i = 0; i < n; ++i) p.v[i] += (h * p.inv_m[i]) * p.f[i];
-  if (rotation_)
-    for (std::size_t i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
+  for (long i = 0; i < n; ++i) {
+    p.v[i] += (h * p.inv_m[i]) * p.f[i];
+    if (rotation_) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  }
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }
@@ -113,7 +118,7 @@ void Simulation::load_state(EngineState s) {
   if (loop_->has_history())
     for (auto& h : state_.wall_history)
       if (h.size() != state_.particles.size()) h.assign(state_.particles.size(), Vec3{});
-  size_thread_buffers();
+  work_for_rebuild_ = ~0ull; // a loaded list may carry any rebuild count
 }
 
 Particles make_initial_packing(const Scene& s) {
@@ -150,8 +155,7 @@ Particles make_initial_packing(const Scene& s) {
     for (std::size_t q = 0; q < take; ++q) {
       const std::size_t site = order[q];
       const int ix = static_cast<int>(site % nx), iy = static_cast<int>(site / nx);
-      Vec3 pos{(ix + 0.5) * ax, y0 + iy * ay + (s.periodic_y ? 0.5 * ay : 0.0),
-               0.55 + layer * az};
+      Vec3 pos{(ix + 0.5) * ax, y0 + iy * ay + (s.periodic_y ? 0.5 * ay : 0.0), 0.55 + layer * az};
       pos.x += jitter * (2 * uniform() - 1);
       pos.y += (s.periodic_y || ny > 1 ? jitter : 0.0) * (2 * uniform() - 1);
       pos.z += jitter * (2 * uniform() - 1);
@@ -185,8 +189,8 @@ Particles initial_particles(const Scene& s) {
     const bool inside_y = x.y >= 0.0 && x.y <= s.width; // walls, or one period in y
     if (!(x.z >= 0.0) || !inside_y || !std::isfinite(x.x))
       throw InputError(s.lammps_data + ": atom " + std::to_string(p.id[i]) + " at (" +
-                       std::to_string(x.x) + ", " + std::to_string(x.y) + ", " + std::to_string(x.z) +
-                       ") is outside the scene's channel (0 <= y <= W = " +
+                       std::to_string(x.x) + ", " + std::to_string(x.y) + ", " +
+                       std::to_string(x.z) + ") is outside the scene's channel (0 <= y <= W = " +
                        std::to_string(s.width) + ", z >= 0)");
   }
   if (std::fabs((box.xhi - box.xlo) - s.length) > 1e-9 * s.length)

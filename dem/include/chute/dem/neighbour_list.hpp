@@ -14,15 +14,19 @@
 
 namespace chute::dem {
 
+// 12 bytes: the list is streamed every step and holds ~4 entries per grain, so its size is a
+// large part of both the memory per grain and the bytes the force loop reads.
 struct PairEntry {
   std::uint32_t j = 0;
-  std::int32_t sx = 0, sy = 0; ///< j is seen at x_j + (sx L, sy W, 0)
-  std::int32_t kx = 0, ky = 0; ///< image in unwrapped coordinates (history key with j)
+  std::int32_t kx = 0;        ///< image in unwrapped coordinates (history key with j) ...
+  std::int16_t ky = 0;        ///< ... across y periods (periodic-y scenes; checked at rebuilds)
+  std::int8_t sx = 0, sy = 0; ///< j is seen at x_j + (sx L, sy W, 0); each is -1, 0 or 1
 };
+static_assert(sizeof(PairEntry) == 12);
 
 struct Periodicity {
-  double length = 0;      ///< period in x
-  double width = 0;       ///< period in y (when periodic_y) or wall distance
+  double length = 0; ///< period in x
+  double width = 0;  ///< period in y (when periodic_y) or wall distance
   bool periodic_y = false;
 };
 
@@ -30,13 +34,15 @@ class NeighbourList {
 public:
   /// Wraps positions into the periodic box (updating image counters), rebuilds the list with
   /// cut-off r_i + r_j + skin, and carries the tangential history of surviving pairs over.
-  void rebuild(Particles& p, const Periodicity& box, double skin, bool keep_history);
+  /// The list is the same, entry for entry, whatever the number of threads.
+  void rebuild(Particles& p, const Periodicity& box, double skin, bool keep_history,
+               int threads = 1);
   /// True when some grain moved more than skin/2 since the last rebuild.
-  bool needs_rebuild(const Particles& p) const noexcept;
+  bool needs_rebuild(const Particles& p, int threads = 1) const noexcept;
 
   std::vector<std::uint32_t> offsets; ///< entries of grain i: [offsets[i], offsets[i+1])
   std::vector<PairEntry> entries;
-  std::vector<Vec3> history;          ///< tangential spring per entry (empty when frictionless)
+  std::vector<Vec3> history; ///< tangential spring per entry (empty when frictionless)
   std::vector<Vec3> x_at_rebuild;
   double skin = 0.2;
   std::uint64_t rebuild_count = 0;

@@ -22,18 +22,18 @@ enum WallId : int { kBase = 0, kWallLow = 1, kWallHigh = 2 };
 struct StepTally {
   std::array<Vec3, 3> wall_force{}; ///< force exerted BY the grains ON base, wall y=0, wall y=W
   std::size_t pair_contacts = 0, wall_contacts = 0;
-  double max_overlap = 0;       ///< largest overlap [D], pairs and walls
-  double elastic_energy = 0;    ///< normal + tangential springs
-  double dissipated = 0;        ///< energy dissipated in this step (dashpots + slip)
+  double max_overlap = 0;    ///< largest overlap [D], pairs and walls
+  double elastic_energy = 0; ///< normal + tangential springs
+  double dissipated = 0;     ///< energy dissipated in this step (dashpots + slip)
 };
 
 /// One contact, for coarse-grained stresses: the force on grain i and the branch to its partner.
 struct ContactRecord {
   std::uint32_t i = 0;
-  std::int32_t j = 0;  ///< grain index, or -1 - WallId for a wall contact
-  Vec3 xi;             ///< centre of i
-  Vec3 xj;             ///< centre of j's image, or the contact point on a wall
-  Vec3 force;          ///< force on i
+  std::int32_t j = 0; ///< grain index, or -1 - WallId for a wall contact
+  Vec3 xi;            ///< centre of i
+  Vec3 xj;            ///< centre of j's image, or the contact point on a wall
+  Vec3 force;         ///< force on i
 };
 
 /// Everything that determines the future of a run: saving and loading it restarts a run bit
@@ -47,6 +47,7 @@ struct EngineState {
 };
 
 class ForceLoop;
+struct ThreadWork;
 
 class Simulation {
 public:
@@ -68,7 +69,9 @@ public:
   const Scene& scene() const noexcept { return scene_; }
   const DerivedContacts& contacts() const noexcept { return contacts_; }
   const NeighbourList& neighbour_list() const noexcept { return state_.list; }
-  const std::array<std::vector<Vec3>, 3>& wall_history() const noexcept { return state_.wall_history; }
+  const std::array<std::vector<Vec3>, 3>& wall_history() const noexcept {
+    return state_.wall_history;
+  }
   Vec3 gravity() const noexcept { return gravity_; }
   Periodicity box() const noexcept { return box_; }
   /// Name of the compiled force-loop variant (recorded in output files).
@@ -90,7 +93,7 @@ public:
 
 private:
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
-  void size_thread_buffers();
+  void prepare_threads();
   Scene scene_;
   DerivedContacts contacts_;
   EngineState state_;
@@ -100,7 +103,8 @@ private:
   bool rotation_ = true;
   std::uint64_t forced_rebuild_ = 0;
   int threads_ = 1;
-  std::vector<std::vector<Vec3>> thread_f_, thread_t_;
+  std::unique_ptr<ThreadWork> work_;       // how the grains are shared among threads
+  std::uint64_t work_for_rebuild_ = ~0ull; // the list rebuild work_ was cut for
 };
 
 /// Random, non-overlapping initial packing of N = 6 H L W / pi grains, reproducible from the seed.
