@@ -54,20 +54,30 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const int nt = threads_;
   // Velocity Verlet: half kick, drift, forces at the new positions, half kick. Grain by grain,
   // so splitting the loops among threads changes no bit.
-#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
-  for (long i = 0; i < n; ++i) {
-    p.v[i] += (h * p.inv_m[i]) * p.f[i];
-    p.x[i] += dt * p.v[i];
-    if (rotation_) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+#pragma omp parallel num_threads(nt) if (nt > 1)
+  {
+#pragma omp for schedule(static) nowait
+    for (long i = 0; i < n; ++i) {
+      p.v[i] += (h * p.inv_m[i]) * p.f[i];
+      p.x[i] += dt * p.v[i];
+    }
+    if (rotation_) {
+#pragma omp for schedule(static) nowait
+      for (long i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+    }
   }
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   if (forced || (forced_rebuild_ == 0 && state_.list.needs_rebuild(p, nt)))
     state_.list.rebuild(p, box_, scene_.skin, loop_->has_history(), nt);
   compute_forces(tally, records);
-#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1)
-  for (long i = 0; i < n; ++i) {
-    p.v[i] += (h * p.inv_m[i]) * p.f[i];
-    if (rotation_) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+#pragma omp parallel num_threads(nt) if (nt > 1)
+  {
+#pragma omp for schedule(static) nowait
+    for (long i = 0; i < n; ++i) p.v[i] += (h * p.inv_m[i]) * p.f[i];
+    if (rotation_) {
+#pragma omp for schedule(static) nowait
+      for (long i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+    }
   }
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
