@@ -25,25 +25,51 @@ struct ThreadWork {
   std::vector<std::size_t> begin;      ///< threads + 1 range bounds
   std::vector<std::size_t> reach;      ///< per thread: 1 + the largest partner index it lists
   std::vector<std::vector<Vec3>> f, t; ///< per-thread buffers, zero between evaluations
+  std::vector<std::uint64_t> cost;     ///< estimated cost per grain (threads > 1)
 
-  /// Cuts the ranges for the list as it is now (call after every rebuild or state load).
-  void prepare(const NeighbourList& nl, std::size_t n, int nt) {
+  /// Cuts the ranges for the list as it is now (call after every rebuild or state load). The
+  /// weights come from the positions at the rebuild, which a checkpoint holds, so a resumed run
+  /// cuts the same ranges as an uninterrupted one.
+  void prepare(const NeighbourList& nl, const Particles& p, const Periodicity& box, int nt) {
+    const std::size_t n = p.size();
     threads = std::max(1, nt);
     begin.assign(threads + 1, n);
     begin[0] = 0;
     reach.assign(threads, 0);
+    cost.clear();
     if (threads == 1 || n == 0) {
       f.clear();
       t.clear();
       return;
     }
-    // Walls and the per-grain bookkeeping cost about as much as a few list entries.
-    constexpr std::uint64_t kPerGrain = 4;
-    const std::uint64_t total = std::uint64_t(nl.offsets[n]) + kPerGrain * n;
+    // Cost in units of a list entry that is not touching (measured on the settled chute bed:
+    // ~5 ns per such entry, ~75 ns per contact): a touching pair or wall costs ~15 entries, the
+    // three wall checks of every grain ~2. Touching is judged at the rebuild positions.
+    constexpr std::uint64_t kContact = 14, kPerGrain = 2;
+    const std::vector<Vec3>& x = nl.x_at_rebuild;
+    const bool positions = x.size() == n; // always, once the list has been built
+    const bool walls = !box.periodic_y;
+    cost.assign(n, 0);
+    std::uint64_t total = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t c = kPerGrain + (nl.offsets[i + 1] - nl.offsets[i]);
+      for (std::uint32_t e = nl.offsets[i]; positions && e < nl.offsets[i + 1]; ++e) {
+        const PairEntry& en = nl.entries[e];
+        const Vec3 d{x[i].x - x[en.j].x - en.sx * box.length,
+                     x[i].y - x[en.j].y - en.sy * box.width, x[i].z - x[en.j].z};
+        const double rs = p.r[i] + p.r[en.j];
+        c += kContact * (norm2(d) < rs * rs);
+      }
+      if (positions)
+        c += kContact *
+             ((x[i].z < p.r[i]) + (walls && (x[i].y < p.r[i] || box.width - x[i].y < p.r[i])));
+      cost[i] = c;
+      total += c;
+    }
     std::uint64_t done = 0;
     int k = 1;
     for (std::size_t i = 0; i < n && k < threads; ++i) {
-      done += std::uint64_t(nl.offsets[i + 1] - nl.offsets[i]) + kPerGrain;
+      done += cost[i];
       while (k < threads && done * std::uint64_t(threads) >= total * std::uint64_t(k))
         begin[k++] = i + 1;
     }
@@ -51,7 +77,7 @@ struct ThreadWork {
       for (std::size_t i = begin[k2]; i < begin[k2 + 1]; ++i)
         for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
           reach[k2] = std::max<std::size_t>(reach[k2], nl.entries[e].j + 1);
-    if (f.size() != std::size_t(threads) || (threads && f[0].size() != n)) {
+    if (f.size() != std::size_t(threads) || f[0].size() != n) {
       f.assign(threads, std::vector<Vec3>(n));
       t.assign(threads, std::vector<Vec3>(n));
     }

@@ -37,7 +37,7 @@ std::string Simulation::force_loop_name() const {
 }
 
 void Simulation::prepare_threads() {
-  work_->prepare(state_.list, state_.particles.size(), threads_);
+  work_->prepare(state_.list, state_.particles, box_, threads_);
   work_for_rebuild_ = state_.list.rebuild_count;
 }
 

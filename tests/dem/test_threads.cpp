@@ -63,27 +63,37 @@ TEST_CASE("the threaded list rebuild gives the serial list, entry for entry, his
 TEST_CASE("the grains are cut into contiguous ranges of about equal work", "[dem][threads]") {
   const auto s = chute_scene(1);
   auto sim = make(s);
-  sim.run(50);
+  sim.run(4000); // fallen onto the base: dense below, dilute above, as a chute is
   const auto& nl = sim.neighbour_list();
   const std::size_t n = sim.particles().size();
   for (int nt : {2, 3, 5}) {
     dem::ThreadWork w;
-    w.prepare(nl, n, nt);
+    w.prepare(nl, sim.particles(), sim.box(), nt);
     REQUIRE(w.begin.size() == std::size_t(nt) + 1);
+    REQUIRE(w.cost.size() == n);
     CHECK(w.begin.front() == 0);
     CHECK(w.begin.back() == n);
-    const double total = nl.offsets[n] + 4.0 * n;
+    double total = 0, largest = 0;
+    for (auto c : w.cost) total += c, largest = std::max(largest, double(c));
     for (int k = 0; k < nt; ++k) {
       REQUIRE(w.begin[k] <= w.begin[k + 1]);
-      const double work = (nl.offsets[w.begin[k + 1]] - nl.offsets[w.begin[k]]) +
-                          4.0 * (w.begin[k + 1] - w.begin[k]);
+      double work = 0;
+      for (std::size_t i = w.begin[k]; i < w.begin[k + 1]; ++i) work += w.cost[i];
       INFO("threads " << nt << ", range " << k);
-      CHECK(std::fabs(work - total / nt) < 0.02 * total / nt + 40); // one grain's work
+      CHECK(std::fabs(work - total / nt) <= largest);
       for (std::size_t i = w.begin[k]; i < w.begin[k + 1]; ++i)
         for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
           CHECK(nl.entries[e].j < w.reach[k]);
     }
   }
+  // Touching pairs and walls cost more than list entries that are apart: the grains filled in
+  // first (the bottom layers, on the base and packed) come out with fewer grains per range.
+  dem::ThreadWork w;
+  w.prepare(nl, sim.particles(), sim.box(), 2);
+  CHECK(w.begin[1] < n / 2);
+  double total = 0;
+  for (auto c : w.cost) total += c;
+  CHECK(total > nl.offsets[n] + 2.0 * n + 14.0 * 10); // more than 10 contacts were counted
 }
 
 TEST_CASE("a thread count repeats itself bit for bit; other counts agree to round-off",
