@@ -180,8 +180,36 @@ def _text(v):
     return v.decode() if isinstance(v, bytes) else v
 
 
+def restore_grid(data):
+    """Undoes the z crop of `chute dem export` on /fields as `read_group` returns it.
+
+    A summary export drops the rows of the (y, z) grid above the flow (README, "Run file format");
+    /fields records the run's grid (n_z_original, dz, z_min) and, in crop_lossless = 1, that every
+    dropped row repeated the top kept row. Then the maps (2-D arrays with one row per /fields/z
+    entry) get those rows back and z its cell centres up to the run's grid, so the figures are those
+    of the run file. Anything else (or a crop that was not lossless) is left as read.
+    """
+    a = data.get("_attrs", {})
+    z = data.get("z")
+    try:
+        n0, lossless, dz = int(a.get("n_z_original", 0)), int(a.get("crop_lossless", 0)), float(a["dz"])
+    except (KeyError, TypeError, ValueError):
+        return data
+    if z is None or len(z) == 0 or not lossless or n0 <= len(z):
+        return data
+    n = len(z)
+    for k, v in list(data.items()):
+        if k not in ("y", "z") and isinstance(v, np.ndarray) and v.ndim == 2 and v.shape[0] == n:
+            data[k] = np.concatenate([v, np.repeat(v[-1:], n0 - n, axis=0)])
+    z0 = float(a.get("z_min", z[0] - 0.5 * dz))
+    data["z"] = np.concatenate([z, z0 + (np.arange(n, n0) + 0.5) * dz])
+    return data
+
+
 def read_group(path, group, keys=None):
-    """Datasets of one group of a run file as a dict of arrays; (None, reason) when absent."""
+    """Datasets of one group of a run file as a dict of arrays; (None, reason) when absent.
+
+    /fields of a summary export comes back on the run's whole grid (`restore_grid`)."""
     if path is None or not pathlib.Path(path).exists():
         return None, f"no file {path}"
     try:
@@ -194,7 +222,7 @@ def read_group(path, group, keys=None):
             names = [k for k in g if isinstance(g[k], h5py.Dataset)] if keys is None else [k for k in keys if k in g]
             data = {k: g[k][()] for k in names}
             data["_attrs"] = {k: _text(v) for k, v in g.attrs.items()}
-            return data, ""
+            return (restore_grid(data) if group == "fields" else data), ""
     except OSError as e:
         return None, f"{path}: {e}"
 

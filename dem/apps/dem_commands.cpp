@@ -104,19 +104,45 @@ void add_run(CLI::App& dem) {
 }
 
 void add_export(CLI::App& dem) {
-  auto* c = dem.add_subcommand("export", "Copy a finished run file without its checkpoint (and "
-                                         "snapshots), compressed: the form data/ commits");
+  auto* c = dem.add_subcommand(
+      "export", "Copy a finished run file (or a summary) without its checkpoint (and snapshots), "
+                "with the cross-section fields the project reads, cropped above the flow, "
+                "compressed: the form data/ commits");
   auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
   auto o = std::make_shared<dem::io::ExportOptions>();
-  c->add_option("run", *in, "finished run file (HDF5)")->required();
+  auto no_crop = std::make_shared<bool>(false);
+  std::string defaults;
+  for (const auto& n : dem::io::default_export_fields())
+    defaults += (defaults.empty() ? "" : ",") + n;
+  c->add_option("run", *in, "finished run file or summary (HDF5)")->required();
   c->add_option("-o,--output", *out, "summary file to write (HDF5)")->required();
   c->add_flag("--keep-particles", o->keep_particles, "keep the particle snapshots");
   c->add_flag("--overwrite", o->overwrite, "replace an existing output file");
   c->add_option("--deflate", o->deflate_level, "gzip level 0-9 (default 6)");
-  c->callback([in, out, o] {
-    dem::io::export_run(*in, *out, *o);
+  auto* fields =
+      c->add_option("--fields", o->fields,
+                    "cross-section fields to keep, comma-separated (default: " + defaults + ")")
+          ->delimiter(',');
+  c->add_flag("--all-fields", o->all_fields, "keep every cross-section field (stresses too)")
+      ->excludes(fields);
+  c->add_flag("--no-crop", *no_crop,
+              "keep the whole (y, z) grid, also the empty rows above the flow");
+  c->add_option("--crop-margin", o->crop_margin,
+                "rows kept above the last one with grains, in D (default 1)");
+  c->callback([in, out, o, no_crop] {
+    o->crop = !*no_crop;
+    const dem::io::ExportReport r = dem::io::export_run(*in, *out, *o);
     std::cout << "chute dem export: " << *in << " -> " << *out << " ("
               << std::filesystem::file_size(*out) << " bytes)\n";
+    if (r.n_z_original == 0 && r.kept_fields.empty()) return; // no /fields
+    auto list = [](const std::vector<std::string>& v) {
+      std::string s;
+      for (const auto& n : v) s += (s.empty() ? "" : ", ") + n;
+      return s.empty() ? std::string("none") : s;
+    };
+    std::cout << "  fields kept    " << list(r.kept_fields) << "\n  fields dropped "
+              << list(r.dropped_fields) << "\n  grid rows      " << r.n_z << " of "
+              << r.n_z_original << " (z up to " << r.z_max << " of " << r.z_max_original << ")\n";
   });
 }
 

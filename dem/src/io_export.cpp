@@ -1,16 +1,24 @@
 // The summary copy of a run file (chute/dem/io/export.hpp). Groups and attributes are recreated
-// one by one so that large datasets can be re-chunked and compressed on the way: a run's fields
-// are mostly zeros above the flow and shrink ~10x, which is what makes committing them sensible.
+// one by one so that large datasets can be re-chunked and compressed on the way. The
+// cross-section fields are most of a run's measurements by size (33 maps of n_z x n_y doubles):
+// the export keeps the ones the project reads, crops the empty rows above the flow, and writes
+// them shuffled + gzip'd, which is what makes committing them sensible.
 #include "chute/dem/io/export.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <exception>
 #include <filesystem>
+#include <limits>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "chute/common/error.hpp"
 #include "chute/common/provenance.hpp"
+#include "chute/common/version.hpp"
 #include "chute/dem/io/h5.hpp"
 #include "chute/runfile/summary.hpp"
 
@@ -45,8 +53,58 @@ void copy_attributes(hid_t from, hid_t to) {
 }
 
 /// Whole, contiguous numeric datasets above this size are compressed; chunked (appendable)
-/// series and strings are copied as they are by H5Ocopy.
+/// series and strings are copied as they are by H5Ocopy. The cross-section fields are always
+/// re-written (the run writes them chunked without shuffle; an export may crop them).
 constexpr hsize_t kCompressAbove = 4096;
+
+/// Re-writes dataset `name` with only its first `rows` rows (all of them when `rows` is larger),
+/// shuffled + gzip-compressed when numeric, larger than kCompressAbove and `level` > 0, with its
+/// attributes. The values are the bytes of the source, in the file's own type. Returns whether
+/// every dropped row is a byte copy of the last kept one (true when none is dropped).
+bool write_rows(hid_t from_parent, hid_t to_parent, const std::string& name, hsize_t rows,
+                int level) {
+  h5::Handle d(H5Dopen2(from_parent, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d) throw InputError("cannot open dataset '" + name + "' while exporting");
+  h5::Handle type(H5Dget_type(d.id()), H5Tclose), space(H5Dget_space(d.id()), H5Sclose);
+  const H5T_class_t cls = H5Tget_class(type.id());
+  const bool numeric = cls == H5T_FLOAT || cls == H5T_INTEGER;
+  const int rank = H5Sget_simple_extent_ndims(space.id());
+  if (rank < 1) throw InputError("dataset '" + name + "' is not an array (damaged file?)");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
+  const hsize_t elem = H5Tget_size(type.id());
+  hsize_t row = elem; // bytes of one row (one index of the first dimension)
+  for (int i = 1; i < rank; ++i) row *= dims[static_cast<std::size_t>(i)];
+  std::vector<unsigned char> buf(static_cast<std::size_t>(dims[0] * row));
+  if (!buf.empty() && H5Dread(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    throw InputError("cannot read dataset '" + name + "' while exporting (damaged file?)");
+  std::vector<hsize_t> out_dims = dims;
+  out_dims[0] = std::min(rows, dims[0]);
+  const hsize_t bytes = out_dims[0] * row;
+  h5::Handle out_space(H5Screate_simple(rank, out_dims.data(), nullptr), H5Sclose);
+  h5::Handle out_dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (level > 0 && numeric && bytes > kCompressAbove) {
+    // Chunks of whole rows up to ~256 kB keep random access cheap for h5py and ParaView.
+    std::vector<hsize_t> chunk = out_dims;
+    chunk[0] = std::clamp<hsize_t>((256 * 1024) / std::max<hsize_t>(row, 1), 1, out_dims[0]);
+    if (H5Pset_chunk(out_dcpl.id(), rank, chunk.data()) < 0 || H5Pset_shuffle(out_dcpl.id()) < 0 ||
+        H5Pset_deflate(out_dcpl.id(), static_cast<unsigned>(level)) < 0)
+      throw RunError("cannot set up the compression of dataset '" + name + "'");
+  }
+  h5::Handle o(H5Dcreate2(to_parent, name.c_str(), type.id(), out_space.id(), H5P_DEFAULT,
+                          out_dcpl.id(), H5P_DEFAULT),
+               H5Dclose);
+  // Rows are the leading index of a row-major array: the kept rows are a prefix of the buffer.
+  if (!o ||
+      (bytes > 0 && H5Dwrite(o.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0))
+    throw RunError("cannot write dataset '" + name + "' while exporting");
+  copy_attributes(d.id(), o.id());
+  bool repeats = out_dims[0] > 0 || dims[0] == 0;
+  for (hsize_t k = out_dims[0]; repeats && k < dims[0]; ++k)
+    repeats = std::memcmp(buf.data() + k * row, buf.data() + (out_dims[0] - 1) * row,
+                          static_cast<std::size_t>(row)) == 0;
+  return repeats;
+}
 
 void copy_dataset(hid_t from_parent, hid_t to_parent, const std::string& name, int level) {
   h5::Handle d(H5Dopen2(from_parent, name.c_str(), H5P_DEFAULT), H5Dclose);
@@ -62,28 +120,223 @@ void copy_dataset(hid_t from_parent, hid_t to_parent, const std::string& name, i
       throw RunError("cannot copy dataset '" + name + "' while exporting");
     return;
   }
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
-  // Chunks of whole rows up to ~256 kB keep random access cheap for h5py and ParaView.
-  std::vector<hsize_t> chunk = dims;
-  const hsize_t elem = H5Tget_size(type.id());
-  hsize_t row = elem;
-  for (int i = 1; i < rank; ++i) row *= dims[static_cast<std::size_t>(i)];
-  chunk[0] = std::clamp<hsize_t>((256 * 1024) / std::max<hsize_t>(row, 1), 1, dims[0]);
-  h5::Handle out_dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-  H5Pset_chunk(out_dcpl.id(), rank, chunk.data());
-  H5Pset_shuffle(out_dcpl.id());
-  H5Pset_deflate(out_dcpl.id(), static_cast<unsigned>(level));
-  std::vector<unsigned char> buf(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.id()) *
-                                                          static_cast<hssize_t>(elem)));
-  if (H5Dread(d.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
-    throw InputError("cannot read dataset '" + name + "' while exporting (damaged file?)");
-  h5::Handle o(H5Dcreate2(to_parent, name.c_str(), type.id(), space.id(), H5P_DEFAULT,
-                          out_dcpl.id(), H5P_DEFAULT),
-               H5Dclose);
-  if (!o || H5Dwrite(o.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
-    throw RunError("cannot write dataset '" + name + "' while exporting");
-  copy_attributes(d.id(), o.id());
+  write_rows(from_parent, to_parent, name, std::numeric_limits<hsize_t>::max(), level);
+}
+
+// ---- /fields: which fields, how many rows --------------------------------------------------
+
+constexpr const char* kFieldsAttrDropped = "dropped_fields";
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t pos = 0;
+  while (pos < s.size()) {
+    const std::size_t next = std::min(s.find(',', pos), s.size());
+    if (next > pos) out.push_back(s.substr(pos, next - pos));
+    pos = next + 1;
+  }
+  return out;
+}
+
+std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
+  return out;
+}
+
+std::string fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+/// The shape of a dataset of a group (empty when it is no dataset).
+std::vector<hsize_t> shape_of(hid_t group, const std::string& name) {
+  H5O_info_t info;
+  if (H5Oget_info_by_name(group, name.c_str(), &info, H5P_DEFAULT) < 0 ||
+      info.type != H5O_TYPE_DATASET)
+    return {};
+  h5::Handle d(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose);
+  h5::Handle space(H5Dget_space(d.id()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.id());
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 0)));
+  if (rank > 0) H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
+  return dims;
+}
+
+/// The plan for /fields, worked out from the input before anything is written.
+struct FieldPlan {
+  bool present = false;
+  std::set<std::string> fields;  ///< the input's 2-D datasets (the cross-section fields)
+  std::set<std::string> keep;    ///< of those, the ones written
+  std::set<std::string> dropped; ///< by this export and, as recorded, by earlier ones
+  hsize_t n_z = 0;               ///< rows of the input's grid (length of /fields/z)
+  hsize_t n_z_keep = 0;          ///< rows written
+  hsize_t n_y = 0;
+  double dz = 0, z_min = 0, z_max = 0, z_max_keep = 0;
+  hsize_t n_z_original = 0; ///< the run's grid (an earlier export's record, or n_z)
+  double z_max_original = 0;
+  std::string crop;             ///< what was done, in words
+  bool earlier_lossless = true; ///< an earlier export's crop lost nothing
+};
+
+FieldPlan plan_fields(hid_t src, const std::string& in, const ExportOptions& o) {
+  FieldPlan p;
+  if (!o.fields.empty() && o.all_fields)
+    throw InputError("--fields and --all-fields exclude each other");
+  if (!(o.crop_margin >= 0) || !std::isfinite(o.crop_margin))
+    throw InputError("--crop-margin " + fmt(o.crop_margin) + ": must be in [0, inf) D");
+  if (!h5::exists(src, "fields")) {
+    if (!o.fields.empty())
+      throw InputError("--fields: '" + in + "' has no /fields (its run did not compute them)");
+    return p;
+  }
+  p.present = true;
+  h5::Handle g = h5::open_group(src, "fields");
+  H5G_info_t info;
+  if (H5Gget_info(g.id(), &info) < 0) throw InputError("cannot list /fields of '" + in + "'");
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len =
+        H5Lget_name_by_idx(g.id(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) throw InputError("cannot list /fields of '" + in + "'");
+    std::string name(static_cast<std::size_t>(len), '\0');
+    H5Lget_name_by_idx(g.id(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(),
+                       static_cast<std::size_t>(len) + 1, H5P_DEFAULT);
+    if (shape_of(g.id(), name).size() == 2) p.fields.insert(name);
+  }
+  std::string earlier;
+  if (h5::read_attr(g.id(), kFieldsAttrDropped, earlier))
+    for (const auto& n : split_list(earlier)) p.dropped.insert(n);
+
+  // Which fields.
+  if (o.all_fields) {
+    p.keep = p.fields;
+  } else if (!o.fields.empty()) {
+    for (const auto& n : o.fields) {
+      if (n == "y" || n == "z") continue; // the grid: always kept
+      if (p.fields.count(n)) {
+        p.keep.insert(n);
+        continue;
+      }
+      std::string why = "--fields: no field '" + n + "' in /fields of '" + in + "'";
+      if (p.dropped.count(n)) why += " (an earlier export dropped it)";
+      throw InputError(why + "; its fields are: " +
+                       join(std::vector<std::string>(p.fields.begin(), p.fields.end())));
+    }
+  } else {
+    for (const auto& n : default_export_fields())
+      if (p.fields.count(n)) p.keep.insert(n);
+  }
+  for (const auto& n : p.fields)
+    if (!p.keep.count(n)) p.dropped.insert(n);
+
+  // The grid: /fields/z (cell centres) and dz.
+  std::vector<double> z;
+  if (h5::exists(g.id(), "z") && shape_of(g.id(), "z").size() == 1)
+    z = h5::read<double>(g.id(), "z");
+  if (h5::exists(g.id(), "y") && shape_of(g.id(), "y").size() == 1)
+    p.n_y = shape_of(g.id(), "y")[0];
+  p.n_z = z.size();
+  if (!h5::read_attr(g.id(), "dz", p.dz) && z.size() > 1) p.dz = z[1] - z[0];
+  if (!z.empty()) {
+    p.z_min = z.front() - 0.5 * p.dz;
+    p.z_max = z.back() + 0.5 * p.dz;
+  }
+  long long n0 = -1;
+  p.n_z_original =
+      h5::read_attr(g.id(), "n_z_original", n0) && n0 >= 0 ? static_cast<hsize_t>(n0) : p.n_z;
+  if (!h5::read_attr(g.id(), "z_max_original", p.z_max_original)) p.z_max_original = p.z_max;
+
+  // How many rows: up to the last one where phi is non-zero (NaN counts as non-zero), + margin.
+  p.n_z_keep = p.n_z;
+  const std::vector<hsize_t> phi_shape = shape_of(g.id(), "phi");
+  if (!o.crop) {
+    p.crop = "not cropped (--no-crop)";
+  } else if (p.n_z == 0 || phi_shape.size() != 2 || phi_shape[0] != p.n_z || !(p.dz > 0)) {
+    p.crop = "not cropped (no /fields/phi on the /fields/z grid)";
+  } else {
+    const std::vector<double> phi = h5::read<double>(g.id(), "phi");
+    const std::size_t cols = static_cast<std::size_t>(phi_shape[1]);
+    std::size_t last = 0;
+    bool any = false;
+    for (std::size_t k = 0; k < p.n_z; ++k)
+      for (std::size_t j = 0; j < cols; ++j)
+        if (!(phi[k * cols + j] == 0.0)) {
+          last = k;
+          any = true;
+          break;
+        }
+    const auto margin = static_cast<hsize_t>(std::ceil(o.crop_margin / p.dz - 1e-9));
+    if (!any) {
+      p.crop = "not cropped (phi is zero everywhere)";
+    } else if (last + 1 + margin >= p.n_z) {
+      p.n_z_keep = p.n_z;
+      p.crop = last + 1 == p.n_z ? "not cropped (phi is non-zero up to the top row of the grid)"
+                                 : "not cropped (phi is non-zero within the margin of the top)";
+    } else {
+      p.n_z_keep = last + 1 + margin;
+      p.crop = "rows above the last with phi != 0 (row " + std::to_string(last) +
+               ", z = " + fmt(z[last]) + ") + " + std::to_string(margin) + " rows (" +
+               fmt(o.crop_margin) + " D) dropped: z in [" + fmt(p.z_min) + ", " +
+               fmt(z[p.n_z_keep - 1] + 0.5 * p.dz) + "] kept of [" + fmt(p.z_min) + ", " +
+               fmt(p.z_max) + "]";
+    }
+  }
+  p.z_max_keep = p.n_z_keep ? z[p.n_z_keep - 1] + 0.5 * p.dz : p.z_max;
+  // A re-export: what the earlier export cropped stays on record.
+  std::string earlier_crop;
+  if (h5::read_attr(g.id(), "crop", earlier_crop) && !earlier_crop.empty())
+    p.crop += "; earlier export: " + earlier_crop;
+  long long earlier_lossless = 1;
+  if (h5::read_attr(g.id(), "crop_lossless", earlier_lossless))
+    p.earlier_lossless = earlier_lossless != 0;
+  return p;
+}
+
+/// /fields of the output: the kept fields and the grid, cropped alike, and the record. Returns
+/// whether the crop lost nothing: every dropped row of every kept field repeats its top kept row.
+bool copy_fields(hid_t from, hid_t to, const FieldPlan& p, int level) {
+  std::vector<std::string> differ; // kept fields whose dropped rows are not the top row again
+  H5G_info_t info;
+  if (H5Gget_info(from, &info) < 0) throw InputError("cannot list /fields while exporting");
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len =
+        H5Lget_name_by_idx(from, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    std::string name(static_cast<std::size_t>(std::max<ssize_t>(len, 0)), '\0');
+    H5Lget_name_by_idx(from, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1,
+                       H5P_DEFAULT);
+    const std::vector<hsize_t> shape = shape_of(from, name);
+    if (p.fields.count(name)) {
+      if (!p.keep.count(name)) continue;
+      // Fields on the grid lose the cropped rows; any other 2-D dataset is written whole.
+      if (!write_rows(from, to, name, shape[0] == p.n_z ? p.n_z_keep : shape[0], level))
+        differ.push_back(name);
+    } else if (name == "z" && shape.size() == 1) {
+      write_rows(from, to, name, p.n_z_keep, level);
+    } else if (!shape.empty()) {
+      copy_dataset(from, to, name, level);
+    } else if (H5Ocopy(from, name.c_str(), to, name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+      throw RunError("cannot copy /fields/" + name + " while exporting");
+    }
+  }
+  // The record: the grid of this file and of the run, what is missing and why.
+  h5::attr(to, "n_y", static_cast<long long>(p.n_y));
+  h5::attr(to, "n_z", static_cast<long long>(p.n_z_keep));
+  h5::attr(to, "z_min", p.z_min);
+  h5::attr(to, "z_max", p.z_max_keep);
+  h5::attr(to, "n_z_original", static_cast<long long>(p.n_z_original));
+  h5::attr(to, "z_max_original", p.z_max_original);
+  h5::attr(to, kFieldsAttrDropped,
+           join(std::vector<std::string>(p.dropped.begin(), p.dropped.end()), ","));
+  // Above the flow every map is constant in z (phi, rho and stresses 0, velocities and T NaN,
+  // the stream function its column total): the dropped rows are the top row repeated, and a
+  // reader may restore the run's grid exactly. Recorded, not assumed.
+  h5::attr(to, "crop_lossless", static_cast<long long>(differ.empty() && p.earlier_lossless));
+  h5::attr(to, "crop",
+           differ.empty()
+               ? p.crop
+               : p.crop + "; the dropped rows differ from the top kept row in: " + join(differ));
+  return differ.empty() && p.earlier_lossless;
 }
 
 struct Walk {
@@ -91,9 +344,12 @@ struct Walk {
   int level;
   bool keep_particles;
   bool top;
+  const FieldPlan* fields;
+  std::exception_ptr* error; ///< the first failure, rethrown by copy_group
+  bool* crop_lossless;       ///< set by copy_fields
 };
 
-void copy_group(hid_t from, hid_t to, int level, bool keep_particles, bool top);
+void copy_group(hid_t from, const Walk& w);
 
 herr_t visit(hid_t from, const char* name, const H5L_info_t*, void* op) {
   const auto* w = static_cast<const Walk*>(op);
@@ -107,28 +363,41 @@ herr_t visit(hid_t from, const char* name, const H5L_info_t*, void* op) {
       h5::Handle h(H5Gcreate2(w->to, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
       if (!g || !h) return -1;
       copy_attributes(g.id(), h.id());
-      copy_group(g.id(), h.id(), w->level, w->keep_particles, false);
+      if (w->top && n == "fields" && w->fields->present)
+        *w->crop_lossless = copy_fields(g.id(), h.id(), *w->fields, w->level);
+      else
+        copy_group(g.id(), Walk{h.id(), w->level, w->keep_particles, false, w->fields, w->error,
+                                w->crop_lossless});
     } else if (info.type == H5O_TYPE_DATASET) {
       copy_dataset(from, w->to, n, w->level);
     } else if (H5Ocopy(from, name, w->to, name, H5P_DEFAULT, H5P_DEFAULT) < 0) {
       return -1;
     }
   } catch (...) {
+    if (!*w->error) *w->error = std::current_exception();
     return -1;
   }
   return 0;
 }
 
-void copy_group(hid_t from, hid_t to, int level, bool keep_particles, bool top) {
-  Walk w{to, level, keep_particles, top};
+void copy_group(hid_t from, const Walk& w) {
   hsize_t idx = 0;
-  if (H5Literate(from, H5_INDEX_NAME, H5_ITER_INC, &idx, visit, &w) < 0)
+  if (H5Literate(from, H5_INDEX_NAME, H5_ITER_INC, &idx, visit, const_cast<Walk*>(&w)) < 0) {
+    if (*w.error) std::rethrow_exception(*w.error);
     throw RunError("export failed while copying the run file's objects");
+  }
 }
 
 } // namespace
 
-void export_run(const std::string& in, const std::string& out, const ExportOptions& options) {
+const std::vector<std::string>& default_export_fields() {
+  static const std::vector<std::string> names = {
+      "phi", "phi_smoothed", "vx", "vy", "vz", "T", "vorticity", "streamfunction"};
+  return names;
+}
+
+ExportReport export_run(const std::string& in, const std::string& out,
+                        const ExportOptions& options) {
   if (options.deflate_level < 0 || options.deflate_level > 9)
     throw InputError("--deflate " + std::to_string(options.deflate_level) +
                      ": gzip level must be in [0, 9]");
@@ -142,29 +411,61 @@ void export_run(const std::string& in, const std::string& out, const ExportOptio
   if (fs::exists(out) && fs::equivalent(in, out))
     throw InputError("export to '" + out + "' would replace its own input");
   const std::string tmp = out + ".tmp";
-  {
+  FieldPlan plan;
+  bool lossless = true;
+  try {
     h5::Quiet quiet;
     h5::Handle src = h5::open_file(in, false);
+    plan = plan_fields(src.id(), in, options); // bad field names fail before anything is written
     h5::Handle dst = h5::create_file(tmp);
     { // attributes live on the root group, not on the file handle
       h5::Handle a = h5::open_group(src.id(), "/"), b = h5::open_group(dst.id(), "/");
       copy_attributes(a.id(), b.id());
     }
-    copy_group(src.id(), dst.id(), options.deflate_level, options.keep_particles, true);
+    std::exception_ptr error;
+    copy_group(src.id(), Walk{dst.id(), options.deflate_level, options.keep_particles, true, &plan,
+                              &error, &lossless});
     h5::Handle pv = h5::exists(dst.id(), "provenance") ? h5::open_group(dst.id(), "provenance")
                                                        : h5::create_group(dst.id(), "provenance");
+    // A re-export (of a summary) keeps where the first export came from.
+    std::string first_from, first_command;
+    if (h5::read_attr(pv.id(), "exported_from", first_from) &&
+        !h5::exists(pv.id(), "original_exported_from")) {
+      h5::read_attr(pv.id(), "export_command", first_command);
+      h5::attr(pv.id(), "original_exported_from", first_from);
+      h5::attr(pv.id(), "original_export_command", first_command);
+    }
+    long long exports = 0;
+    h5::read_attr(pv.id(), "exports", exports);
+    if (exports == 0 && !first_from.empty()) exports = 1;
+    h5::attr(pv.id(), "exports", exports + 1);
     H5Adelete(pv.id(), "exported_from");
     H5Adelete(pv.id(), "export_command");
     h5::attr(pv.id(), "exported_from", fs::absolute(in).string());
     h5::attr(pv.id(), "export_command", command_line());
+    h5::attr(pv.id(), "export_code_version", std::string(kVersion) + " (" + kGitVersion + ")");
     H5Adelete(dst.id(), "chute_content");
     h5::attr(dst.id(), "chute_content",
              options.keep_particles ? "export without checkpoint" : "summary export");
+  } catch (...) {
+    std::error_code ignore;
+    fs::remove(tmp, ignore);
+    throw;
   }
   std::error_code ec;
   fs::rename(tmp, out, ec);
   if (ec) throw RunError("cannot rename '" + tmp + "' to '" + out + "': " + ec.message());
   runfile::read_run_summary(out); // the copy must read back like the original
+
+  ExportReport r;
+  r.kept_fields.assign(plan.keep.begin(), plan.keep.end());
+  r.dropped_fields.assign(plan.dropped.begin(), plan.dropped.end());
+  r.n_z_original = plan.n_z_original;
+  r.n_z = plan.n_z_keep;
+  r.z_max_original = plan.z_max_original;
+  r.z_max = plan.z_max_keep;
+  r.crop_lossless = lossless;
+  return r;
 }
 
 } // namespace chute::dem::io

@@ -1,7 +1,9 @@
 // `chute dem export` (the committed form of a run) and the run limits a resume may change.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <set>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/io/export.hpp"
@@ -24,6 +26,70 @@ std::vector<std::string> export_scene() {
   return s;
 }
 
+/// One finished run (with fields, stresses, snapshots) for the export tests of this process.
+fs::path finished_run() {
+  static const fs::path run = [] {
+    const fs::path dir = test::scratch("export_source");
+    const fs::path r = dir / "run.h5";
+    REQUIRE(dem::run_scene(test::run_options(r, export_scene()), test::quiet_control()).state ==
+            "finished");
+    return r;
+  }();
+  return run;
+}
+
+/// Names of the links of a group.
+std::set<std::string> names(const fs::path& file, const std::string& group) {
+  h5::Quiet q;
+  auto f = h5::open_file(file.string(), false);
+  auto g = h5::open_group(f.id(), group);
+  std::set<std::string> out;
+  H5G_info_t info;
+  H5Gget_info(g.id(), &info);
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    char buf[256];
+    H5Lget_name_by_idx(g.id(), ".", H5_INDEX_NAME, H5_ITER_INC, i, buf, sizeof buf, H5P_DEFAULT);
+    out.insert(buf);
+  }
+  return out;
+}
+
+template <class T>
+T attribute(const fs::path& file, const std::string& object, const char* name) {
+  h5::Quiet q;
+  auto f = h5::open_file(file.string(), false);
+  auto g = h5::open_group(f.id(), object);
+  T v{};
+  REQUIRE(h5::read_attr(g.id(), name, v));
+  return v;
+}
+
+std::vector<hsize_t> shape(const fs::path& file, const std::string& name) {
+  h5::Quiet q;
+  auto f = h5::open_file(file.string(), false);
+  std::vector<hsize_t> dims;
+  h5::read<double>(f.id(), name, &dims);
+  return dims;
+}
+
+std::vector<double> first(const std::vector<double>& v, std::size_t n) {
+  return {v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(n, v.size()))};
+}
+
+/// `chute dem info FILE --json` without the "path" entry, and its scalar block alone (from the
+/// first summary scalar to "scene_origin").
+std::pair<std::string, std::string> info_json(const fs::path& file, const fs::path& dir) {
+  std::string out;
+  REQUIRE(test::run_cli({"dem", "info", file.string(), "--json"}, dir, &out) == 0);
+  const auto a = out.find(", \"format\""), b = out.find(", \"tripwire\""),
+             e = out.find(", \"scene_origin\"");
+  REQUIRE(a != std::string::npos);
+  REQUIRE(b != std::string::npos);
+  REQUIRE(e != std::string::npos);
+  const auto s = out.find(", ", b + 2); // after the tripwire entry: the summary scalars
+  return {out.substr(a), out.substr(s, e - s)};
+}
+
 } // namespace
 
 TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoint",
@@ -44,9 +110,15 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
     CHECK(std::memcmp(&b.scalars.at(k).value, &v.value, sizeof(double)) == 0);
   }
   for (const auto& [k, v] : a.profiles) CHECK(test::bitwise_equal(b.profiles.at(k), v));
-  for (const char* name :
-       {"fields/phi", "fields/vx", "fields/T", "fields/vorticity", "observables/V_L/value"})
-    CHECK(test::bitwise_equal(test::dataset<double>(out, name), test::dataset<double>(run, name)));
+  CHECK(test::bitwise_equal(test::dataset<double>(out, "observables/V_L/value"),
+                            test::dataset<double>(run, "observables/V_L/value")));
+  // The fields keep their first rows (the grid is cropped above the flow) bit for bit.
+  for (const char* name : {"fields/phi", "fields/vx", "fields/T", "fields/vorticity"}) {
+    INFO(name);
+    const auto kept = test::dataset<double>(out, name);
+    CHECK_FALSE(kept.empty());
+    CHECK(test::bitwise_equal(kept, first(test::dataset<double>(run, name), kept.size())));
+  }
   {
     h5::Quiet q;
     auto f = h5::open_file(out.string(), false);
@@ -59,6 +131,7 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
     CHECK(fs::path(from).filename() == "run.h5");
   }
   CHECK(fs::file_size(out) < fs::file_size(run) / 2);
+  CHECK_FALSE(fs::exists(out.string() + ".tmp"));
 
   // An existing output is kept unless asked; a copy onto itself is refused.
   CHECK_THROWS_AS(dem::io::export_run(run.string(), out.string(), {}), InputError);
@@ -68,6 +141,226 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
   over.deflate_level = 12;
   CHECK_THROWS_WITH(dem::io::export_run(run.string(), out.string(), over),
                     Catch::Contains("[0, 9]"));
+}
+
+TEST_CASE("an export keeps the fields the project reads and drops the stresses",
+          "[dem][run][export][fields]") {
+  const fs::path run = finished_run();
+  const fs::path dir = test::scratch("export_fields");
+  const std::set<std::string> all = names(run, "fields");
+  // The run has what a default export drops: the test means something.
+  for (const char* n : {"rho", "Txx", "Tyz", "stress_xx", "stress_contact_zz", "phi", "vx", "T",
+                        "vorticity", "streamfunction", "phi_smoothed", "vy", "vz", "y", "z"})
+    REQUIRE(all.count(n));
+
+  const fs::path def = dir / "default.h5";
+  const auto report = dem::io::export_run(run.string(), def.string(), {});
+  std::set<std::string> expected = {"y", "z"};
+  for (const auto& n : dem::io::default_export_fields()) expected.insert(n);
+  CHECK(names(def, "fields") == expected);
+  CHECK(std::set<std::string>(report.kept_fields.begin(), report.kept_fields.end()) ==
+        std::set<std::string>(dem::io::default_export_fields().begin(),
+                              dem::io::default_export_fields().end()));
+  std::vector<std::string> dropped;
+  for (const auto& n : all)
+    if (!expected.count(n)) dropped.push_back(n);
+  CHECK(report.dropped_fields == dropped);
+  std::string recorded;
+  for (const auto& n : dropped) recorded += (recorded.empty() ? "" : ",") + n;
+  CHECK(attribute<std::string>(def, "fields", "dropped_fields") == recorded);
+  CHECK_THAT(recorded, Catch::Contains("stress_xx") && Catch::Contains("stress_contact_yz") &&
+                           Catch::Contains("Txx") && Catch::Contains("rho"));
+  // Profiles, scalars, series, scene and provenance are all there.
+  CHECK(names(def, "summary/profiles") == names(run, "summary/profiles"));
+  CHECK(names(def, "diagnostics/series") == names(run, "diagnostics/series"));
+  CHECK(names(def, "observables") == names(run, "observables"));
+  for (const char* k : {"command_line", "start_time", "end_time", "code_version", "host"})
+    CHECK(attribute<std::string>(def, "provenance", k) ==
+          attribute<std::string>(run, "provenance", k));
+
+  // --fields: exactly those (and the grid), through the CLI.
+  const fs::path some = dir / "some.h5";
+  std::string log;
+  REQUIRE(test::run_cli(
+              {"dem", "export", run.string(), "-o", some.string(), "--fields", "vx,stress_xy"}, dir,
+              &log) == 0);
+  CHECK(names(some, "fields") == std::set<std::string>{"stress_xy", "vx", "y", "z"});
+  CHECK_THAT(log, Catch::Contains("fields kept    stress_xy, vx"));
+  CHECK_THAT(attribute<std::string>(some, "fields", "dropped_fields"), Catch::Contains("phi,"));
+
+  // --all-fields: everything.
+  const fs::path every = dir / "all.h5";
+  REQUIRE(test::run_cli({"dem", "export", run.string(), "-o", every.string(), "--all-fields"},
+                        dir) == 0);
+  CHECK(names(every, "fields") == all);
+  CHECK(attribute<std::string>(every, "fields", "dropped_fields").empty());
+  CHECK(fs::file_size(def) < fs::file_size(every));
+
+  // A bad name: exit 2, the name and the allowed ones in the message, no file left behind.
+  const fs::path bad = dir / "bad.h5";
+  const int rc = test::run_cli(
+      {"dem", "export", run.string(), "-o", bad.string(), "--fields", "phi,vorticty"}, dir, &log);
+  INFO(log);
+  CHECK(rc == 2);
+  CHECK_THAT(log, Catch::Contains("'vorticty'") && Catch::Contains("vorticity") &&
+                      Catch::Contains("stress_zz") && Catch::Contains("phi_smoothed"));
+  CHECK_FALSE(fs::exists(bad));
+  CHECK_FALSE(fs::exists(bad.string() + ".tmp"));
+  dem::io::ExportOptions o;
+  o.fields = {"phi", "nope"};
+  CHECK_THROWS_AS(dem::io::export_run(run.string(), bad.string(), o), InputError);
+  CHECK_THROWS_WITH(dem::io::export_run(run.string(), bad.string(), o), Catch::Contains("'nope'"));
+  o.all_fields = true;
+  CHECK_THROWS_WITH(dem::io::export_run(run.string(), bad.string(), o),
+                    Catch::Contains("exclude each other"));
+  CHECK(test::run_cli(
+            {"dem", "export", run.string(), "-o", bad.string(), "--fields", "phi", "--all-fields"},
+            dir) == 2);
+  CHECK_FALSE(fs::exists(bad));
+}
+
+TEST_CASE("an export crops the grid above the flow, keeps every grain row and says so",
+          "[dem][run][export][crop]") {
+  const fs::path run = finished_run();
+  const fs::path dir = test::scratch("export_crop");
+  const fs::path out = dir / "cropped.h5";
+  const auto report = dem::io::export_run(run.string(), out.string(), {});
+
+  const auto phi_shape = shape(run, "fields/phi");
+  REQUIRE(phi_shape.size() == 2);
+  const std::size_t nz = phi_shape[0], ny = phi_shape[1];
+  const auto z_run = test::dataset<double>(run, "fields/z");
+  REQUIRE(z_run.size() == nz);
+  const double dz = attribute<double>(run, "fields", "dz");
+  const auto phi = test::dataset<double>(run, "fields/phi");
+  std::size_t last = 0; // the last row with a grain in it
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j)
+      if (phi[k * ny + j] != 0) last = k;
+  REQUIRE(last > 0);
+
+  const auto z = test::dataset<double>(out, "fields/z");
+  const std::size_t kept = z.size();
+  const auto margin = static_cast<std::size_t>(std::lround(1.0 / dz)); // 1 D by default
+  CHECK(kept < nz);                 // the tiny run's flow is far below the grid's top (40 D)
+  CHECK(kept > last);               // every row with grains is kept ...
+  CHECK(kept == last + 1 + margin); // ... plus the margin, and not more
+  CHECK(report.n_z == kept);
+  CHECK(report.n_z_original == nz);
+
+  // Every kept field (and the z axis) is the first rows of the run's, bit for bit.
+  CHECK(test::bitwise_equal(z, first(z_run, kept)));
+  CHECK(test::bitwise_equal(test::dataset<double>(out, "fields/y"),
+                            test::dataset<double>(run, "fields/y")));
+  for (const auto& n : names(out, "fields")) {
+    if (n == "y" || n == "z") continue;
+    INFO(n);
+    CHECK(shape(out, "fields/" + n) == std::vector<hsize_t>{kept, ny});
+    CHECK(test::bitwise_equal(test::dataset<double>(out, "fields/" + n),
+                              first(test::dataset<double>(run, "fields/" + n), kept * ny)));
+  }
+  // The z axis metadata: this grid and the run's.
+  CHECK(attribute<long long>(out, "fields", "n_z") == static_cast<long long>(kept));
+  CHECK(attribute<long long>(out, "fields", "n_y") == static_cast<long long>(ny));
+  CHECK(attribute<long long>(out, "fields", "n_z_original") == static_cast<long long>(nz));
+  CHECK(attribute<double>(out, "fields", "dz") == dz);
+  CHECK(attribute<double>(out, "fields", "z_min") == Approx(0.0).margin(1e-12));
+  CHECK(attribute<double>(out, "fields", "z_max") == Approx(z[kept - 1] + 0.5 * dz));
+  CHECK(attribute<double>(out, "fields", "z_max") == Approx(kept * dz));
+  CHECK(attribute<double>(out, "fields", "z_max_original") == Approx(nz * dz));
+  CHECK(attribute<double>(out, "fields", "z_max_original") == Approx(40.0)); // output.field_zmax
+  CHECK_THAT(attribute<std::string>(out, "fields", "crop"), Catch::Contains("dropped"));
+  // Nothing is lost: above the flow every map repeats its top kept row (0, NaN, or the stream
+  // function's column total), and the file says so.
+  for (const auto& n : names(out, "fields")) {
+    if (n == "y" || n == "z") continue;
+    INFO(n);
+    const auto all = test::dataset<double>(run, "fields/" + n);
+    for (std::size_t k = kept; k < nz; ++k)
+      REQUIRE(std::memcmp(&all[k * ny], &all[(kept - 1) * ny], ny * sizeof(double)) == 0);
+  }
+  CHECK(report.crop_lossless);
+  CHECK(attribute<long long>(out, "fields", "crop_lossless") == 1);
+  // The profiles are 1-D and small: whole, on their own z.
+  CHECK(test::bitwise_equal(test::dataset<double>(out, "summary/profiles/z"),
+                            test::dataset<double>(run, "summary/profiles/z")));
+  CHECK(test::bitwise_equal(test::dataset<double>(out, "summary/profiles/phi_z"),
+                            test::dataset<double>(run, "summary/profiles/phi_z")));
+
+  // A larger margin keeps more rows; --no-crop keeps the whole grid.
+  dem::io::ExportOptions o;
+  o.overwrite = true;
+  o.crop_margin = 2.5;
+  dem::io::export_run(run.string(), out.string(), o);
+  CHECK(test::dataset<double>(out, "fields/z").size() == last + 1 + 25);
+  o.crop_margin = -1;
+  CHECK_THROWS_WITH(dem::io::export_run(run.string(), out.string(), o),
+                    Catch::Contains("--crop-margin"));
+  const fs::path whole = dir / "whole.h5";
+  REQUIRE(test::run_cli({"dem", "export", run.string(), "-o", whole.string(), "--no-crop"}, dir) ==
+          0);
+  CHECK(test::bitwise_equal(test::dataset<double>(whole, "fields/phi"), phi));
+  CHECK(test::bitwise_equal(test::dataset<double>(whole, "fields/z"), z_run));
+  CHECK(attribute<long long>(whole, "fields", "n_z") == static_cast<long long>(nz));
+  CHECK_THAT(attribute<std::string>(whole, "fields", "crop"), Catch::Contains("--no-crop"));
+}
+
+TEST_CASE("a summary exports again and reads the same through chute dem info",
+          "[dem][run][export][info]") {
+  const fs::path run = finished_run();
+  const fs::path dir = test::scratch("export_again");
+  const fs::path a = dir / "a.h5", b = dir / "b.h5";
+  REQUIRE(test::run_cli({"dem", "export", run.string(), "-o", a.string()}, dir) == 0);
+  std::string log;
+  REQUIRE(test::run_cli({"dem", "export", a.string(), "-o", b.string(), "--all-fields"}, dir,
+                        &log) == 0);
+  INFO(log);
+
+  // The same fields and grid (what the first export dropped cannot come back), bit for bit.
+  CHECK(names(b, "fields") == names(a, "fields"));
+  for (const auto& n : names(a, "fields")) {
+    INFO(n);
+    CHECK(test::bitwise_equal(test::dataset<double>(b, "fields/" + n),
+                              test::dataset<double>(a, "fields/" + n)));
+  }
+  for (const char* k : {"dropped_fields", "crop"})
+    CHECK(attribute<std::string>(b, "fields", k).size() > 0);
+  CHECK_THAT(attribute<std::string>(b, "fields", "crop"), Catch::Contains("earlier export"));
+  CHECK(attribute<long long>(b, "fields", "crop_lossless") == 1);
+  CHECK(attribute<std::string>(b, "fields", "dropped_fields") ==
+        attribute<std::string>(a, "fields", "dropped_fields"));
+  CHECK(attribute<long long>(b, "fields", "n_z") == attribute<long long>(a, "fields", "n_z"));
+  CHECK(attribute<long long>(b, "fields", "n_z_original") ==
+        static_cast<long long>(test::dataset<double>(run, "fields/z").size()));
+  CHECK(attribute<double>(b, "fields", "z_max_original") ==
+        attribute<double>(a, "fields", "z_max_original"));
+  // Provenance: the run's own, and both exports.
+  CHECK(fs::path(attribute<std::string>(b, "provenance", "exported_from")).filename() == "a.h5");
+  CHECK(fs::path(attribute<std::string>(b, "provenance", "original_exported_from")).filename() ==
+        "run.h5");
+  CHECK(attribute<long long>(a, "provenance", "exports") == 1);
+  CHECK(attribute<long long>(b, "provenance", "exports") == 2);
+  CHECK(attribute<std::string>(b, "provenance", "start_time") ==
+        attribute<std::string>(run, "provenance", "start_time"));
+  CHECK(attribute<double>(b, "provenance", "wall_seconds") ==
+        attribute<double>(run, "provenance", "wall_seconds"));
+
+  // A field the first export dropped: the message says so.
+  dem::io::ExportOptions o;
+  o.fields = {"stress_xx"};
+  CHECK_THROWS_WITH(dem::io::export_run(a.string(), (dir / "c.h5").string(), o),
+                    Catch::Contains("'stress_xx'") && Catch::Contains("earlier export"));
+
+  // chute dem info --json: the run's scalars, identical in every copy.
+  const auto [run_all, run_scalars] = info_json(run, dir);
+  const auto [a_all, a_scalars] = info_json(a, dir);
+  const auto [b_all, b_scalars] = info_json(b, dir);
+  CHECK_THAT(run_scalars, Catch::Contains("\"V_L\": ") && Catch::Contains("\"max_packing\": "));
+  CHECK(a_scalars == run_scalars);
+  CHECK(b_scalars == run_scalars);
+  CHECK(b_all == a_all); // all but the path: state, geometry, provenance, scene
+  CHECK(runfile::read_run_summary(b.string()).state ==
+        runfile::read_run_summary(run.string()).state);
 }
 
 TEST_CASE("an interrupted run cannot be exported (its checkpoint is what a resume needs)",
