@@ -27,12 +27,13 @@ std::string classify_regime(const RegimeInputs& in, const RegimeCriteria& k) {
   const bool supported = c.phi_max >= k.supported_phi_max && c.z >= k.supported_core_height &&
                          c.phi_base <= k.supported_base_ratio * c.phi_max;
   if (supported) {
-    const bool asym = (std::isfinite(in.skewness_std) && in.skewness_std >= k.asymmetric_skewness) ||
-                      (std::isfinite(in.skewness_mean) && std::abs(in.skewness_mean) >= k.asymmetric_skewness);
+    const bool asym =
+        (std::isfinite(in.skewness_std) && in.skewness_std >= k.asymmetric_skewness) ||
+        (std::isfinite(in.skewness_mean) && std::abs(in.skewness_mean) >= k.asymmetric_skewness);
     return asym ? "AC" : "C";
   }
   if (!(in.max_vorticity >= k.roll_vorticity)) return "U";
-  if (std::isfinite(in.roll_centre_distance) &&
+  if (in.layering_index >= k.side_roll_layering && std::isfinite(in.roll_centre_distance) &&
       in.roll_centre_distance < k.side_roll_fraction * in.width)
     return "SR";
   return in.roll_sense > 0 ? "R+" : "R-";

@@ -119,7 +119,8 @@ struct Diagnostics::Impl {
     return blocks.back();
   }
 
-  void sample(const Simulation& sim, const StepTally& tally, const std::vector<ContactRecord>* rec) {
+  void sample(const Simulation& sim, const StepTally& tally,
+              const std::vector<ContactRecord>* rec) {
     const Particles& p = sim.particles();
     Block& blk = current_block();
     ++samples;
@@ -179,14 +180,18 @@ Diagnostics::~Diagnostics() = default;
 Diagnostics::Diagnostics(Diagnostics&&) noexcept = default;
 Diagnostics& Diagnostics::operator=(Diagnostics&&) noexcept = default;
 
-bool Diagnostics::needs_records() const noexcept { return impl_->contacts; }
+bool Diagnostics::needs_records() const noexcept {
+  return impl_->contacts;
+}
 
 void Diagnostics::sample(const Simulation& sim, const StepTally& tally,
                          const std::vector<ContactRecord>* records) {
   impl_->sample(sim, tally, records);
 }
 
-std::size_t Diagnostics::sample_count() const noexcept { return impl_->samples; }
+std::size_t Diagnostics::sample_count() const noexcept {
+  return impl_->samples;
+}
 
 void Diagnostics::finalize(const Simulation& sim, runfile::RunSummary& summary) const {
   const Impl& d = *impl_;
@@ -240,12 +245,13 @@ void Diagnostics::finalize(const Simulation& sim, runfile::RunSummary& summary) 
   if (d.slab) {
     if (auto* h = series("holdup")) sc["holdup_check"] = mean_of(*h);
     if (d.order) {
-      sc["layering_index"] = jackknife(d.total, d.samples, d.blocks, [&](const Sums& s, std::size_t n) {
-        const auto phi = phi_z_from_volumes(g, s.at("vol_z"), n);
-        std::vector<double> z(g.z.n);
-        for (std::size_t k = 0; k < z.size(); ++k) z[k] = g.z.centre(k);
-        return layering_index(z, phi, g.z.h).index;
-      });
+      sc["layering_index"] =
+          jackknife(d.total, d.samples, d.blocks, [&](const Sums& s, std::size_t n) {
+            const auto phi = phi_z_from_volumes(g, s.at("vol_z"), n);
+            std::vector<double> z(g.z.n);
+            for (std::size_t k = 0; k < z.size(); ++k) z[k] = g.z.centre(k);
+            return layering_index(z, phi, g.z.h).index;
+          });
       if (!g.periodic_y) {
         sc["skewness_mean"] = mean_of(*series("skewness"));
         sc["skewness_std"] = std_of(*series("skewness"));
@@ -266,6 +272,7 @@ void Diagnostics::finalize(const Simulation& sim, runfile::RunSummary& summary) 
       in.roll_sense = rolls.roll_sense;
       in.skewness_std = g.periodic_y ? kNaN : sc["skewness_std"].value;
       in.skewness_mean = g.periodic_y ? kNaN : sc["skewness_mean"].value;
+      in.layering_index = sc["layering_index"].value;
       in.width = g.width;
       summary.regime = classify_regime(in);
     } else {
@@ -289,7 +296,8 @@ void Diagnostics::write_hdf5(long long file_id) const {
     h5::attr(fg.get(), "length", g.length);
     h5::attr(fg.get(), "width", g.width);
     h5::attr(fg.get(), "periodic_y", static_cast<long long>(g.periodic_y));
-    h5::attr(fg.get(), "layout", std::string("2-D datasets are [z][y]: rows z (n_z), columns y (n_y), cell centres"));
+    h5::attr(fg.get(), "layout",
+             std::string("2-D datasets are [z][y]: rows z (n_z), columns y (n_y), cell centres"));
     std::vector<double> y(g.y.n), z(g.z.n);
     for (std::size_t j = 0; j < y.size(); ++j) y[j] = g.y.centre(j);
     for (std::size_t k = 0; k < z.size(); ++k) z[k] = g.z.centre(k);
@@ -298,7 +306,9 @@ void Diagnostics::write_hdf5(long long file_id) const {
     const Sums fs = d.field_sums();
     const CrossSection f = cross_section(g, fs, d.samples);
     const std::size_t R = g.z.n, C = g.y.n;
-    auto put = [&](const std::string& name, const std::vector<double>& v) { h5::write(fg.get(), name, v, R, C); };
+    auto put = [&](const std::string& name, const std::vector<double>& v) {
+      h5::write(fg.get(), name, v, R, C);
+    };
     put("phi", f.phi);
     put("rho", f.rho);
     put("vx", f.vx);
@@ -372,7 +382,8 @@ void Diagnostics::load(long long group_id) {
   Sums total = read_group(grp, "total");
   for (const auto& [k, v] : d.total)
     if (!total.count(k) || total[k].size() != v.size())
-      throw InputError("checkpoint diagnostics: accumulator " + k + " missing or of another size "
+      throw InputError("checkpoint diagnostics: accumulator " + k +
+                       " missing or of another size "
                        "(output.diagnostics changed?)");
   d.total = std::move(total);
   d.series = read_group(grp, "series");

@@ -18,7 +18,8 @@ using Catch::Matchers::WithinRel;
 
 TEST_CASE("diag: the layering index of a perfect layered lattice is 1", "[diag]") {
   Scene s = diag_scene({"geometry.length=10", "geometry.width=10", "geometry.angle_deg=0",
-                        "output.field_zmax=20", "output.diagnostics=[\"fields\",\"profiles\",\"order\"]"});
+                        "output.field_zmax=20",
+                        "output.diagnostics=[\"fields\",\"profiles\",\"order\"]"});
   auto sim = make_sim(s, cubic_lattice(10, 10, 1.0, 10));
   Diagnostics d(s);
   sample_n(d, *sim, 2);
@@ -119,6 +120,9 @@ TEST_CASE("diag: regime rules", "[diag]") {
   in.roll_sense = -1;
   CHECK(diag::classify_regime(in) == "R-");
   in.roll_centre_distance = 4;
+  in.layering_index = 0.08; // rolls near the walls in an unlayered bed: still the full-width pair
+  CHECK(diag::classify_regime(in) == "R-");
+  in.layering_index = 0.6; // dense and layered with side rolls: the paper's SR
   CHECK(diag::classify_regime(in) == "SR");
   in.core = {0.55, 34, 8, 0.1}; // a dense core over a dilute base
   CHECK(diag::classify_regime(in) == "C");

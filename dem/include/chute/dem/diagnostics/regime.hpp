@@ -10,11 +10,14 @@
 //       AC otherwise (the paper: S "becomes significant" with the rocking core at >= 30 deg).
 //  3. dense (not supported):
 //       U  if max|Omega_x| < 0.1 sqrt(g/D) (the paper: "less than 1e-1" for U),
-//       else rolls: SR if the roll centres (stream-function extrema) lie within W/6 of the side
-//       walls, R- if further in with downward flow at the centre, "R+" if upward (never seen in
-//       the paper; reported honestly rather than forced into R-).
-// The layering index is reported beside the regime but not used: the paper notes it falls
-// progressively over U -> R- -> supported, so it does not mark a transition by itself.
+//       else rolls: SR if the flow is still layered (layering index I_L >= 0.25; the paper's SR
+//       is "a dense and layered flow regime with two small longitudinal vortices") and the roll
+//       centres (stream-function extrema) lie within W/6 of the side walls; otherwise R- with
+//       downward flow at the centre, "R+" if upward (never seen in the paper; reported honestly
+//       rather than forced into R-). Without the layering condition an unlayered bed with one
+//       full-width roll pair whose centres sit near W/6 read as SR (our H = 4, 25 deg run).
+// Beyond that the layering index marks no transition: the paper notes it falls progressively
+// over U -> R- -> supported.
 #include <string>
 #include <vector>
 
@@ -29,6 +32,7 @@ struct RegimeCriteria {
   double asymmetric_skewness = 0.05;
   double roll_vorticity = 0.1;
   double side_roll_fraction = 1.0 / 6.0;
+  double side_roll_layering = 0.25;
 };
 
 /// The dense core on the smoothed phi map.
@@ -44,6 +48,7 @@ struct RegimeInputs {
   double roll_centre_distance = 0; ///< NaN when periodic in y
   int roll_sense = 0;
   double skewness_std = 0, skewness_mean = 0; ///< NaN when periodic in y
+  double layering_index = 0;
   double width = 0;
 };
 
