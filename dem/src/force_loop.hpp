@@ -14,12 +14,12 @@
 
 namespace chute::dem {
 
-/// How the grains are shared among threads: contiguous index ranges of about equal work (list
-/// entries plus wall checks), cut again after every list rebuild. Each pair is listed once, with
-/// j > i, so a thread writes the forces of its own range directly and those of partners beyond
-/// its range into its own buffer; after a barrier every thread adds the earlier threads' buffers
-/// into its range, in thread order, and zeroes them again. Deterministic for a thread count;
-/// nothing of it is used with one thread, where the loop writes the forces directly.
+/// How the grains are shared among threads: contiguous index ranges of about equal estimated
+/// cost (list entries, touching pairs and walls), cut again after every list rebuild. Each pair is
+/// listed once, with j > i, so a thread writes the forces of its own range directly and those of
+/// partners beyond its range into its own buffer; after a barrier every thread adds the earlier
+/// threads' buffers into its range, in thread order, and zeroes them again. Deterministic for a
+/// thread count; nothing of it is used with one thread, where the loop writes the forces directly.
 struct ThreadWork {
   int threads = 1;
   std::vector<std::size_t> begin;      ///< threads + 1 range bounds

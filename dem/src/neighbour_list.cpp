@@ -127,6 +127,51 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
   // Each grain's entries depend on nothing but the grain: threads take contiguous ranges and
   // their parts are joined in order, so the list is the serial one.
   std::vector<std::uint32_t> new_offsets(n + 1, 0);
+  // The partners j > i of grain i within the cut-off, sorted by (j, kx, ky) for the history
+  // merge; sets `overflow` when a transverse image index does not fit the entry.
+  auto partners_of = [&](std::size_t i, std::vector<PairEntry>& mine, bool& overflow) {
+    mine.clear();
+    int ix, iy;
+    std::int64_t iz;
+    cell_of(p.x[i], ix, iy, iz);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy) {
+        int jy = iy + dy, sy = 0;
+        if (jy < 0 || jy >= g.ny) {
+          if (!g.periodic_y) continue;
+          sy = jy < 0 ? -1 : 1;
+          jy -= sy * g.ny;
+        }
+        for (int dx = -1; dx <= 1; ++dx) {
+          int jx = ix + dx, sx = 0;
+          if (jx < 0 || jx >= g.nx) {
+            sx = jx < 0 ? -1 : 1;
+            jx -= sx * g.nx;
+          }
+          const std::int64_t key = g.key(jx, jy, iz + dz);
+          const auto it = std::lower_bound(cell_keys.begin(), cell_keys.end(), key);
+          if (it == cell_keys.end() || *it != key) continue;
+          const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
+          for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
+            const std::uint32_t j = keyed_[a].second;
+            if (j <= i) continue;
+            const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
+            const double cut = p.r[i] + p.r[j] + skin;
+            if (norm2(p.x[i] - xj) >= cut * cut) continue;
+            PairEntry e;
+            e.j = j;
+            e.sx = sx;
+            e.sy = sy;
+            e.kx = sx - p.img_x[j] + p.img_x[i];
+            const int ky = sy - p.img_y[j] + p.img_y[i];
+            if (ky != static_cast<std::int16_t>(ky)) overflow = true;
+            e.ky = static_cast<std::int16_t>(ky);
+            mine.push_back(e);
+          }
+        }
+      }
+    std::sort(mine.begin(), mine.end(), entry_less);
+  };
   std::vector<std::vector<PairEntry>> parts(threads);
   bool ky_overflow = false;
 #pragma omp parallel num_threads(threads) if (threads > 1) reduction(|| : ky_overflow)
@@ -137,47 +182,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     out.reserve((entries.size() + n) / threads + 16);
     std::vector<PairEntry> mine;
     for (std::size_t i = i0; i < i1; ++i) {
-      mine.clear();
-      int ix, iy;
-      std::int64_t iz;
-      cell_of(p.x[i], ix, iy, iz);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy) {
-          int jy = iy + dy, sy = 0;
-          if (jy < 0 || jy >= g.ny) {
-            if (!g.periodic_y) continue;
-            sy = jy < 0 ? -1 : 1;
-            jy -= sy * g.ny;
-          }
-          for (int dx = -1; dx <= 1; ++dx) {
-            int jx = ix + dx, sx = 0;
-            if (jx < 0 || jx >= g.nx) {
-              sx = jx < 0 ? -1 : 1;
-              jx -= sx * g.nx;
-            }
-            const std::int64_t key = g.key(jx, jy, iz + dz);
-            const auto it = std::lower_bound(cell_keys.begin(), cell_keys.end(), key);
-            if (it == cell_keys.end() || *it != key) continue;
-            const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
-            for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-              const std::uint32_t j = keyed_[a].second;
-              if (j <= i) continue;
-              const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
-              const double cut = p.r[i] + p.r[j] + skin;
-              if (norm2(p.x[i] - xj) >= cut * cut) continue;
-              PairEntry e;
-              e.j = j;
-              e.sx = sx;
-              e.sy = sy;
-              e.kx = sx - p.img_x[j] + p.img_x[i];
-              const int ky = sy - p.img_y[j] + p.img_y[i];
-              if (ky != static_cast<std::int16_t>(ky)) ky_overflow = true;
-              e.ky = static_cast<std::int16_t>(ky);
-              mine.push_back(e);
-            }
-          }
-        }
-      std::sort(mine.begin(), mine.end(), entry_less);
+      partners_of(i, mine, ky_overflow);
       new_offsets[i + 1] = static_cast<std::uint32_t>(mine.size());
       out.insert(out.end(), mine.begin(), mine.end());
     }
