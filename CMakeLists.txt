@@ -28,20 +28,25 @@ find_package(CLI11 REQUIRED)
 find_package(MPI COMPONENTS CXX)
 find_package(SUNDIALS 6 REQUIRED)
 
-# Code version recorded in every output file.
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE CHUTE_GIT_VERSION
-                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CHUTE_GIT_VERSION)
-  set(CHUTE_GIT_VERSION "unknown")
-endif()
-configure_file(dem/include/chute/common/version.hpp.in
-               ${CMAKE_BINARY_DIR}/generated/chute/common/version.hpp @ONLY)
+# Code version recorded in every output file, refreshed at every build (dem/cmake/git_version.cmake)
+# so a binary never reports the commit CMake was configured at.
+set(CHUTE_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/chute/common/version.hpp)
+set(CHUTE_VERSION_ARGS -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+    -DTEMPLATE=${CMAKE_SOURCE_DIR}/dem/include/chute/common/version.hpp.in
+    -DOUTPUT=${CHUTE_VERSION_HEADER} -DPROJECT_VERSION=${PROJECT_VERSION})
+execute_process(COMMAND ${CMAKE_COMMAND} ${CHUTE_VERSION_ARGS} -P
+                        ${CMAKE_SOURCE_DIR}/dem/cmake/git_version.cmake)
+add_custom_target(chute_version
+                  COMMAND ${CMAKE_COMMAND} ${CHUTE_VERSION_ARGS} -P
+                          ${CMAKE_SOURCE_DIR}/dem/cmake/git_version.cmake
+                  BYPRODUCTS ${CHUTE_VERSION_HEADER}
+                  COMMENT "code version" VERBATIM)
 
 # Header-only pieces shared by all three parts: errors, version, the wall-friction law.
 add_library(chute_common INTERFACE)
 target_include_directories(chute_common INTERFACE ${CMAKE_SOURCE_DIR}/dem/include
                                                   ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(chute_common chute_version)
 
 add_subdirectory(dem)
 add_subdirectory(calibration)

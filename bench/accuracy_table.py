@@ -1,12 +1,17 @@
 #!/usr/bin/python3
 """Tabulator of bench/accuracy_cost.sh (issue 5): what accuracy costs in time (DEM).
 
-Reads the run files listed in the manifest (study,value,kn,spc,path) and the long window run,
-writes one CSV row per (study, knob value, quantity) and prints markdown tables.
+Reads the run files listed in the manifest (study,value,kn,spc[,seed],path) and the long window
+run, writes one CSV row per (study, knob value, quantity) and prints markdown tables.
 
-  stiffness / resolution: the run summary's V_L, mu_b, mu_w, layering_index with their standard
-    errors; error = value - reference (the stiffest k_n / the finest steps_per_collision),
-    sigma = sqrt(stderr^2 + stderr_ref^2), z = error / sigma.
+  stiffness / resolution: V_L, mu_b, mu_w, layering_index of each point. One seed: the run
+    summary's value and standard error. Several seeds (an ensemble, one run per seed): the mean
+    over the seeds and its standard error from their spread, std / sqrt(n), which contains the
+    within-run noise and the scatter between trajectories (a flow with more than one state
+    scatters far beyond its runs' block errors); the mean within-run stderr / sqrt(n) is written
+    next to it (within_stderr) so the two can be compared. error = value - reference (the
+    stiffest k_n / the finest steps_per_collision), sigma = sqrt(stderr^2 + stderr_ref^2),
+    z = error / sigma.
   window: the long run's averaging span is tiled with consecutive windows of w time units; each
     window's estimate is computed as the run does it (V_L: mean of the sampled V_L; mu_b, mu_w:
     ratios of mean forces, /diagnostics/series; layering_index: from phi_z of the particle
@@ -28,7 +33,8 @@ import numpy as np
 QUANTITIES = ["V_L", "mu_b", "mu_w", "layering_index"]
 COLUMNS = ["study", "value", "kn", "steps_per_collision", "dt", "steps", "sim_time", "avg_window",
            "n_windows", "wall_s", "steady", "steady_since", "quantity", "mean", "stderr",
-           "ref_mean", "ref_stderr", "error", "rel_error", "z"]
+           "ref_mean", "ref_stderr", "error", "rel_error", "z", "n_seeds", "within_stderr",
+           "seed_values"]
 
 
 def text(v):
@@ -52,6 +58,19 @@ def read_run(path):
             run[q] = (float(s[q]) if q in s else math.nan,
                       float(s[q + "_stderr"]) if q + "_stderr" in s else math.nan)
     return run
+
+
+def ensemble(runs):
+    """Per quantity (mean, stderr, within_stderr, per-seed values) over one point's seed runs."""
+    out = {}
+    for q in QUANTITIES:
+        v = np.array([r[q][0] for r in runs], dtype=float)
+        se = np.array([r[q][1] for r in runs], dtype=float)
+        n = len(v)
+        within = float(np.sqrt(np.nanmean(se ** 2) / n)) if np.isfinite(se).any() else math.nan
+        spread = float(np.std(v, ddof=1) / math.sqrt(n)) if n > 1 else float(se[0])
+        out[q] = (float(np.mean(v)), spread, within, v)
+    return out
 
 
 def block_stderr(x):
@@ -188,27 +207,40 @@ def main():
     man = list(csv.DictReader(open(a.manifest)))
     runs = {m["path"]: read_run(m["path"]) for m in man}
     rows = []
+    seeds_of = {}
     for study, key in (("stiffness", "kn"), ("resolution", "spc")):
-        pts = [m for m in man if m["study"] == study]
+        pts = {}
+        for m in man:
+            if m["study"] == study:
+                pts.setdefault(float(m[key]), []).append(m)
         if not pts:
             continue
-        ref = max(pts, key=lambda m: float(m[key]))  # the stiffest / the finest
-        R = runs[ref["path"]]
-        for m in sorted(pts, key=lambda m: float(m[key])):
-            r = runs[m["path"]]
+        stats = {v: ensemble([runs[m["path"]] for m in ms]) for v, ms in pts.items()}
+        R = stats[max(pts)]  # the stiffest / the finest
+        for v in sorted(pts):
+            ms = pts[v]
+            rs = [runs[m["path"]] for m in ms]
+            r, e = rs[0], stats[v]
+            seeds_of[(study, v)] = [m.get("seed", "-") for m in ms]
             for q in QUANTITIES:
-                v, se = r[q]
-                rv, rse = R[q]
-                err = v - rv
+                mean, se, within, vals = e[q]
+                rv, rse = R[q][0], R[q][1]
+                err = mean - rv
                 sig = math.hypot(se, rse) if math.isfinite(se) and math.isfinite(rse) else math.nan
-                rows.append({"study": study, "value": float(m[key]), "kn": float(m["kn"]),
-                             "steps_per_collision": float(m["spc"]), "dt": r["dt"], "steps": r["steps"],
-                             "sim_time": r["sim_time"], "avg_window": r["avg_window"], "n_windows": 1,
-                             "wall_s": r["wall_s"], "steady": r["steady"],
-                             "steady_since": r["steady_since"], "quantity": q, "mean": v,
+                rows.append({"study": study, "value": v, "kn": float(ms[0]["kn"]),
+                             "steps_per_collision": float(ms[0]["spc"]), "dt": r["dt"],
+                             "steps": r["steps"], "sim_time": r["sim_time"],
+                             "avg_window": r["avg_window"], "n_windows": 1,
+                             "wall_s": float(np.mean([x["wall_s"] for x in rs])),
+                             "steady": sum(x["steady"] for x in rs),
+                             "steady_since": float(np.nanmedian([x["steady_since"] for x in rs]))
+                             if any(math.isfinite(x["steady_since"]) for x in rs) else math.nan,
+                             "quantity": q, "mean": mean,
                              "stderr": se, "ref_mean": rv, "ref_stderr": rse, "error": err,
                              "rel_error": err / abs(rv) if rv else math.nan,
-                             "z": err / sig if sig and sig > 0 else math.nan})
+                             "z": err / sig if sig and sig > 0 else math.nan,
+                             "n_seeds": len(rs), "within_stderr": within,
+                             "seed_values": ";".join(f"{x:.6g}" for x in vals)})
     check = None
     if a.window_run:
         wrows, check, per_unit = window_study(a.window_run, a.transient,
@@ -223,6 +255,9 @@ def main():
         w = csv.DictWriter(f, fieldnames=COLUMNS)
         w.writeheader()
         for r in rows:
+            r.setdefault("n_seeds", 1)
+            r.setdefault("within_stderr", math.nan)
+            r.setdefault("seed_values", "")
             w.writerow({k: (f"{r[k]:.10g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
 
     titles = {"stiffness": "Stiffness k_n (steps_per_collision %g); error vs the stiffest" % (a.spc_ref or 0),
@@ -234,7 +269,9 @@ def main():
             continue
         print(f"### {titles[study]}")
         print()
-        head = "| value | steps | wall s |" + ("" if study == "window" else " steady (since) |")
+        ens = study != "window" and max(r["n_seeds"] for r in sr) > 1
+        head = "| value | steps | wall s |" + ("" if study == "window" else
+                                               (" seeds | steady |" if ens else " steady (since) |"))
         head += "".join(f" {q} +- se (error, z) |" for q in QUANTITIES)
         print(head)
         print("|" + "---|" * (head.count("|") - 1))
@@ -243,13 +280,31 @@ def main():
             r0 = rr[QUANTITIES[0]]
             label = g(v) + (f" ({r0['n_windows']} windows)" if study == "window" else "")
             line = f"| {label} | {r0['steps']} | {g(r0['wall_s'], 3)} |"
-            if study != "window":
+            if ens:
+                line += f" {r0['n_seeds']} | {r0['steady']}/{r0['n_seeds']} |"
+            elif study != "window":
                 line += f" {'yes' if r0['steady'] else 'no'} ({g(r0['steady_since'], 3)}) |"
             for q in QUANTITIES:
                 r = rr[q]
                 line += f" {g(r['mean'])} +- {g(r['stderr'], 2)} ({g(r['error'], 2)}, {g(r['z'], 2)}) |"
             print(line)
         print()
+        if ens:
+            print(f"Per seed (seeds {', '.join(seeds_of[(study, sorted({r['value'] for r in sr})[0])])}), "
+                  "and the ensemble stderr from the spread over seeds next to the within-run one "
+                  "(stderr spread / within):")
+            print()
+            print("| value |" + "".join(f" {q} per seed | {q} se spread / within |" for q in QUANTITIES))
+            print("|" + "---|" * (1 + 2 * len(QUANTITIES)))
+            for v in sorted({r["value"] for r in sr}):
+                rr = {r["quantity"]: r for r in sr if r["value"] == v}
+                line = f"| {g(v)} |"
+                for q in QUANTITIES:
+                    r = rr[q]
+                    vals = ", ".join(g(float(x)) for x in r["seed_values"].split(";"))
+                    line += f" {vals} | {g(r['stderr'], 2)} / {g(r['within_stderr'], 2)} |"
+                print(line)
+            print()
     if check:
         print("Check of the window analysis, whole span recomputed here vs the run's summary: " +
               ", ".join(f"{q} {g(w, 6)} vs {g(s, 6)}" for q, s, w in check) +
