@@ -187,6 +187,43 @@ def window_study(path, transient, windows):
     return rows, check, wall / dur
 
 
+def recommend(rows, study):
+    """The decision rule of the README ("Recommended default for calibration runs"): the cheapest
+    setting whose error in each of V_L, mu_b, mu_w is at most half the one-run uncertainty s* of
+    the reference setting (so it adds at most ~12 % to one run's error in quadrature).
+    s* = the scatter of one run: the standard deviation over the seeds of the reference when
+    there is an ensemble, else its run's stderr. An error above s*/2 is "inconclusive" when not
+    resolved from noise (|z| < 2) and "fails" when resolved; neither qualifies: an error bar too
+    wide to tell is not evidence that the knob is harmless.
+    Returns (value or None, lines saying why each setting passes or fails)."""
+    sr = [r for r in rows if r["study"] == study]
+    if not sr:
+        return None, []
+    ref_v = max(r["value"] for r in sr)
+    s_star = {}
+    for q in ("V_L", "mu_b", "mu_w"):
+        r = next(r for r in sr if r["value"] == ref_v and r["quantity"] == q)
+        s_star[q] = r["stderr"] * math.sqrt(r["n_seeds"]) if r.get("n_seeds", 1) > 1 else r["stderr"]
+    lines, chosen = [], None
+    for v in sorted({r["value"] for r in sr},
+                    key=lambda v: next(r["wall_s"] for r in sr if r["value"] == v)):
+        why, ok = [], True
+        for q in ("V_L", "mu_b", "mu_w"):
+            r = next(r for r in sr if r["value"] == v and r["quantity"] == q)
+            small = abs(r["error"]) <= 0.5 * s_star[q] or v == ref_v
+            unresolved = math.isfinite(r["z"]) and abs(r["z"]) < 2
+            ok = ok and small
+            verdict = "ok" if small else ("inconclusive" if unresolved else "fails")
+            why.append(f"{q} error {g(r['error'], 2)} vs s*/2 {g(0.5 * s_star[q], 2)}, "
+                       f"z {g(r['z'], 2)} ({verdict})")
+        wall = next(r["wall_s"] for r in sr if r["value"] == v)
+        lines.append(f"- {g(v)} (wall {g(wall, 3)} s): {'qualifies' if ok else 'does not qualify'}; "
+                     + "; ".join(why))
+        if ok and chosen is None:
+            chosen = v
+    return chosen, lines
+
+
 def g(x, p=4):
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{p}g}"
 
@@ -305,6 +342,16 @@ def main():
                     line += f" {vals} | {g(r['stderr'], 2)} / {g(r['within_stderr'], 2)} |"
                 print(line)
             print()
+    for study, knob in (("stiffness", "k_n"), ("resolution", "steps_per_collision")):
+        chosen, lines = recommend(rows, study)
+        if not lines:
+            continue
+        print(f"Decision rule, {study} (cheapest first; s* = one-run scatter of the reference):")
+        print()
+        print("\n".join(lines))
+        print()
+        print(f"-> cheapest qualifying {knob}: {g(chosen)}")
+        print()
     if check:
         print("Check of the window analysis, whole span recomputed here vs the run's summary: " +
               ", ".join(f"{q} {g(w, 6)} vs {g(s, 6)}" for q, s, w in check) +

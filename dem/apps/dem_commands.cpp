@@ -134,6 +134,10 @@ void add_export(CLI::App& dem) {
     const dem::io::ExportReport r = dem::io::export_run(*in, *out, *o);
     std::cout << "chute dem export: " << *in << " -> " << *out << " ("
               << std::filesystem::file_size(*out) << " bytes)\n";
+    if (!r.regime.before.empty())
+      std::cout << "  regime         " << r.regime.after
+                << (r.regime.after != r.regime.before ? " (was " + r.regime.before + ")" : "")
+                << ": " << r.regime.note << "\n";
     if (r.n_z_original == 0 && r.kept_fields.empty()) return; // no /fields
     auto list = [](const std::vector<std::string>& v) {
       std::string s;

@@ -18,8 +18,16 @@ struct AttrCollector {
   }
 };
 
-const char* const kFixedDoubles[] = {"steady_since", "duration",       "holdup",
-                                     "angle_deg",    "length",         "width",
+/// Text attributes (the regime and its provenance) are labels, never scalars.
+bool is_text(hid_t obj, const std::string& name) {
+  h5::Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+  if (!a) return false;
+  h5::Handle t(H5Aget_type(a.id()), H5Tclose);
+  return H5Tget_class(t.id()) == H5T_STRING;
+}
+
+const char* const kFixedDoubles[] = {"steady_since",   "duration",      "holdup",
+                                     "angle_deg",      "length",        "width",
                                      "grain_friction", "wall_friction", "stiffness"};
 
 } // namespace
@@ -45,10 +53,10 @@ void write_run_summary(long long file_id, const RunSummary& s) {
   h5::attr(g.id(), "state", s.state);
   h5::attr(g.id(), "steady", s.steady ? 1 : 0);
   h5::attr(g.id(), "regime", s.regime);
-  const double fixed[] = {s.steady_since, s.duration,       s.holdup,
-                          s.angle_deg,    s.length,         s.width,
-                          s.grain_friction, s.wall_friction, s.stiffness};
-  for (size_t i = 0; i < std::size(kFixedDoubles); ++i) h5::attr(g.id(), kFixedDoubles[i], fixed[i]);
+  const double fixed[] = {s.steady_since, s.duration,       s.holdup,        s.angle_deg, s.length,
+                          s.width,        s.grain_friction, s.wall_friction, s.stiffness};
+  for (size_t i = 0; i < std::size(kFixedDoubles); ++i)
+    h5::attr(g.id(), kFixedDoubles[i], fixed[i]);
   for (const auto& [k, v] : s.scalars) {
     h5::attr(g.id(), k.c_str(), v.value);
     h5::attr(g.id(), (k + "_stderr").c_str(), v.stderr_);
@@ -86,12 +94,13 @@ RunSummary read_run_summary(const std::string& path) {
   s.path = path;
   h5::read_attr(g.id(), "state", s.state);
   h5::read_attr(g.id(), "regime", s.regime);
+  h5::read_attr(g.id(), "regime_at_run", s.regime_at_run);
+  h5::read_attr(g.id(), "regime_classified_by", s.regime_classified_by);
   double steady = 0;
   h5::read_attr(g.id(), "steady", steady);
   s.steady = steady != 0;
-  double* fixed[] = {&s.steady_since, &s.duration,       &s.holdup,
-                     &s.angle_deg,    &s.length,         &s.width,
-                     &s.grain_friction, &s.wall_friction, &s.stiffness};
+  double* fixed[] = {&s.steady_since, &s.duration,       &s.holdup,        &s.angle_deg, &s.length,
+                     &s.width,        &s.grain_friction, &s.wall_friction, &s.stiffness};
   for (size_t i = 0; i < std::size(kFixedDoubles); ++i)
     h5::read_attr(g.id(), kFixedDoubles[i], *fixed[i]);
 
@@ -99,7 +108,7 @@ RunSummary read_run_summary(const std::string& path) {
   hsize_t idx = 0;
   H5Aiterate2(g.id(), H5_INDEX_NAME, H5_ITER_INC, &idx, &AttrCollector::visit, &names);
   for (const auto& n : names.names) {
-    bool fixed_name = n == "state" || n == "regime" || n == "steady";
+    bool fixed_name = n == "state" || n == "regime" || n == "steady" || is_text(g.id(), n);
     for (const char* k : kFixedDoubles) fixed_name = fixed_name || n == k;
     const std::string suffix = "_stderr";
     if (fixed_name || (n.size() > suffix.size() &&

@@ -22,7 +22,8 @@ RollAnalysis analyse_rolls(const Grid& g, const std::vector<double>& rho,
       vy[c] = ys[c] / rs[c];
       vz[c] = zs[c] / rs[c];
     }
-  const int oy = std::max(1, smoothing_half_width(g.y.h)), oz = std::max(1, smoothing_half_width(g.z.h));
+  const int oy = std::max(1, smoothing_half_width(g.y.h)),
+            oz = std::max(1, smoothing_half_width(g.z.h));
   r.vorticity.assign(n, kNaN);
   double vmax = kNaN;
   for (long k = 0; k < nz; ++k)
@@ -56,7 +57,17 @@ RollAnalysis analyse_rolls(const Grid& g, const std::vector<double>& rho,
       r.streamfunction[k * ny + j] = s;
     }
   }
-  if (g.periodic_y) return r;
+  locate_rolls(g, r);
+  return r;
+}
+
+void locate_rolls(const Grid& g, RollAnalysis& r) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const long ny = static_cast<long>(g.y.n), nz = static_cast<long>(g.z.n);
+  r.roll_strength = 0;
+  r.roll_sense = 0;
+  r.roll_centre_distance = kNaN;
+  if (g.periodic_y || r.streamfunction.size() != g.cells()) return;
   double best[2] = {0, 0}, at[2] = {kNaN, kNaN};
   for (long k = 0; k < nz; ++k) {
     if (g.z.centre(k) < 1.0) continue;
@@ -70,10 +81,11 @@ RollAnalysis analyse_rolls(const Grid& g, const std::vector<double>& rho,
     }
   }
   r.roll_strength = std::max(std::abs(best[0]), std::abs(best[1]));
-  if (best[0] < 0 && best[1] > 0) r.roll_sense = -1;
-  else if (best[0] > 0 && best[1] < 0) r.roll_sense = +1;
+  if (best[0] < 0 && best[1] > 0)
+    r.roll_sense = -1;
+  else if (best[0] > 0 && best[1] < 0)
+    r.roll_sense = +1;
   if (std::isfinite(at[0]) && std::isfinite(at[1])) r.roll_centre_distance = 0.5 * (at[0] + at[1]);
-  return r;
 }
 
 } // namespace chute::dem::diag

@@ -19,6 +19,8 @@
 #include "chute/common/error.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
+#include "chute/dem/diagnostics/regime.hpp"
+#include "chute/dem/diagnostics/vorticity.hpp"
 #include "chute/dem/io/h5.hpp"
 #include "chute/runfile/summary.hpp"
 
@@ -388,6 +390,102 @@ void copy_group(hid_t from, const Walk& w) {
   }
 }
 
+bool same(double a, double b) {
+  return a == b || (std::isnan(a) && std::isnan(b));
+}
+
+/// The regime of a finished run classified again with this build's criteria (regime.hpp), from
+/// what the file stores: the summary scalars (steady, max_vorticity, skewness, layering index,
+/// width) and two fields (phi_smoothed for the core, streamfunction for the rolls). Refuses
+/// (reproduced = false) unless the core and the roll centres found again equal the ones the run
+/// wrote, so a label is only replaced when its inputs are known to be the run's own.
+RegimeCheck classify_again(hid_t file) {
+  RegimeCheck c;
+  if (!h5::exists(file, "summary")) return c;
+  h5::Handle sg = h5::open_group(file, "summary");
+  h5::read_attr(sg.id(), "regime", c.before);
+  c.after = c.before;
+  long long steady = 0;
+  double core_z = 0, core_base = 0, centres = 0;
+  diag::RegimeInputs in;
+  if (!h5::read_attr(sg.id(), "steady", steady) || !steady) {
+    c.note = "nothing to classify";
+    return c;
+  }
+  const bool scalars = h5::read_attr(sg.id(), "max_vorticity", in.max_vorticity) &&
+                       h5::read_attr(sg.id(), "layering_index", in.layering_index) &&
+                       h5::read_attr(sg.id(), "width", in.width) &&
+                       h5::read_attr(sg.id(), "core_z", core_z) &&
+                       h5::read_attr(sg.id(), "core_phi_base", core_base) &&
+                       h5::read_attr(sg.id(), "roll_centre_distance", centres);
+  if (!scalars || !h5::exists(file, "fields/phi_smoothed") ||
+      !h5::exists(file, "fields/streamfunction")) {
+    c.note = "the run measured no order parameters or fields: label kept";
+    return c;
+  }
+  h5::Handle fg = h5::open_group(file, "fields");
+  diag::Grid g;
+  long long periodic = 0;
+  h5::read_attr(fg.id(), "periodic_y", periodic);
+  g.periodic_y = periodic != 0;
+  h5::read_attr(fg.id(), "length", g.length);
+  h5::read_attr(fg.id(), "width", g.width);
+  h5::read_attr(fg.id(), "dy", g.y.h);
+  h5::read_attr(fg.id(), "dz", g.z.h);
+  const auto y = h5::read<double>(fg.id(), "y"), z = h5::read<double>(fg.id(), "z");
+  g.y.n = y.size();
+  g.z.n = z.size();
+  bool centred = g.y.n > 0 && g.z.n > 0;
+  for (std::size_t j = 0; centred && j < y.size(); ++j)
+    centred = std::abs(y[j] - g.y.centre(j)) <= 1e-9 * g.width;
+  for (std::size_t k = 0; centred && k < z.size(); ++k)
+    centred = std::abs(z[k] - g.z.centre(k)) <= 1e-9 * g.z.extent();
+  std::vector<hsize_t> d1, d2;
+  const auto phi_s = h5::read<double>(fg.id(), "phi_smoothed", &d1);
+  diag::RollAnalysis rolls;
+  rolls.streamfunction = h5::read<double>(fg.id(), "streamfunction", &d2);
+  const std::vector<hsize_t> shape{g.z.n, g.y.n};
+  if (!centred || d1 != shape || d2 != shape) {
+    c.note = "the fields' grid does not start at 0 with the stored spacing: label kept";
+    return c;
+  }
+  in.steady = true;
+  in.core = diag::find_core(g, phi_s);
+  diag::locate_rolls(g, rolls);
+  in.roll_centre_distance = rolls.roll_centre_distance;
+  in.roll_sense = rolls.roll_sense;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  in.skewness_std = in.skewness_mean = kNaN;
+  if (!g.periodic_y) {
+    h5::read_attr(sg.id(), "skewness_std", in.skewness_std);
+    h5::read_attr(sg.id(), "skewness_mean", in.skewness_mean);
+  }
+  c.reproduced = same(in.core.z, core_z) && same(in.core.phi_base, core_base) &&
+                 same(in.roll_centre_distance, centres);
+  if (!c.reproduced) {
+    c.note = "core or roll centres found again differ from the run's: label kept";
+    return c;
+  }
+  c.after = diag::classify_regime(in);
+  c.note = c.after == c.before ? "same label" : "relabelled";
+  return c;
+}
+
+void write_regime(hid_t file, const RegimeCheck& c) {
+  h5::Handle sg = h5::open_group(file, "summary");
+  if (c.after != c.before) {
+    std::string first;
+    if (!h5::read_attr(sg.id(), "regime_at_run", first))
+      h5::attr(sg.id(), "regime_at_run", c.before);
+    H5Adelete(sg.id(), "regime");
+    h5::attr(sg.id(), "regime", c.after);
+  }
+  H5Adelete(sg.id(), "regime_classified_by");
+  h5::attr(sg.id(), "regime_classified_by",
+           std::string(c.reproduced ? "export, chute " : "run, kept by export, chute ") + kVersion +
+               " (" + kGitVersion + ")");
+}
+
 } // namespace
 
 const std::vector<std::string>& default_export_fields() {
@@ -412,6 +510,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
     throw InputError("export to '" + out + "' would replace its own input");
   const std::string tmp = out + ".tmp";
   FieldPlan plan;
+  RegimeCheck regime;
   bool lossless = true;
   try {
     h5::Quiet quiet;
@@ -425,6 +524,10 @@ ExportReport export_run(const std::string& in, const std::string& out,
     std::exception_ptr error;
     copy_group(src.id(), Walk{dst.id(), options.deflate_level, options.keep_particles, true, &plan,
                               &error, &lossless});
+    if (h5::exists(dst.id(), "summary")) {
+      regime = classify_again(src.id());
+      write_regime(dst.id(), regime);
+    }
     h5::Handle pv = h5::exists(dst.id(), "provenance") ? h5::open_group(dst.id(), "provenance")
                                                        : h5::create_group(dst.id(), "provenance");
     // A re-export (of a summary) keeps where the first export came from.
@@ -465,6 +568,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
   r.z_max_original = plan.z_max_original;
   r.z_max = plan.z_max_keep;
   r.crop_lossless = lossless;
+  r.regime = regime;
   return r;
 }
 

@@ -1003,8 +1003,10 @@ std::string run_info(const std::string& path, bool json) {
        << ", \"format\": \"chute-run\", \"state\": " << json_string(s.state)
        << ", \"steady\": " << (s.steady ? "true" : "false")
        << ", \"steady_since\": " << json_number(s.steady_since)
-       << ", \"regime\": " << json_string(s.regime) << ", \"duration\": " << json_number(s.duration)
-       << ", \"holdup\": " << json_number(s.holdup)
+       << ", \"regime\": " << json_string(s.regime)
+       << ", \"regime_at_run\": " << json_string(s.regime_at_run)
+       << ", \"regime_classified_by\": " << json_string(s.regime_classified_by)
+       << ", \"duration\": " << json_number(s.duration) << ", \"holdup\": " << json_number(s.holdup)
        << ", \"angle_deg\": " << json_number(s.angle_deg)
        << ", \"length\": " << json_number(s.length) << ", \"width\": " << json_number(s.width)
        << ", \"grain_friction\": " << json_number(s.grain_friction)
@@ -1033,9 +1035,12 @@ std::string run_info(const std::string& path, bool json) {
      << "  steady       "
      << (s.steady ? "yes, since t = " + std::to_string(s.steady_since)
                   : std::string("no (not steady)"))
-     << "\n  regime       " << s.regime << "\n  grains       " << grains
-     << "\n  geometry     H = " << s.holdup << ", theta = " << s.angle_deg
-     << " deg, L = " << s.length
+     << "\n  regime       " << s.regime
+     << (s.regime_at_run.empty()
+             ? std::string()
+             : " (classified again at export; the run wrote " + s.regime_at_run + ")")
+     << "\n  grains       " << grains << "\n  geometry     H = " << s.holdup
+     << ", theta = " << s.angle_deg << " deg, L = " << s.length
      << ", W = " << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic"))
      << "\n  friction     grain " << s.grain_friction << ", wall " << s.wall_friction
      << "; stiffness " << s.stiffness << "\n  output       " << series << " series samples, "

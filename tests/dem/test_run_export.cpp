@@ -425,3 +425,64 @@ TEST_CASE("a resume may move the cap of an until_steady run, and nothing else",
     CHECK_THAT(h5::read_text(g.id(), "toml"), Catch::Contains("max_duration = 0.59999"));
   }
 }
+
+namespace {
+void set_summary_attr(const fs::path& file, const char* name, const std::string* s, double v) {
+  h5::Quiet q;
+  auto f = h5::open_file(file.string(), true);
+  auto g = h5::open_group(f.id(), "summary");
+  H5Adelete(g.id(), name);
+  if (s)
+    h5::attr(g.id(), name, *s);
+  else
+    h5::attr(g.id(), name, v);
+}
+} // namespace
+
+TEST_CASE("an export classifies a steady run again and replaces only a label it can reproduce",
+          "[dem][run][export][regime]") {
+  const fs::path dir = test::scratch("export_regime");
+  const auto sets = test::settling_pile();
+  const fs::path run = dir / "run.h5";
+  REQUIRE(dem::run_scene(test::run_options(run, sets), test::quiet_control()).state == "steady");
+  const std::string label = attribute<std::string>(run, "summary", "regime");
+  REQUIRE(label != "not steady");
+  REQUIRE(label != "unclassified");
+
+  // Classified again from the stored fields and scalars: the run's own label, reproduced.
+  const fs::path a = dir / "a.h5";
+  const auto ra = dem::io::export_run(run.string(), a.string(), {});
+  CHECK(ra.regime.reproduced);
+  CHECK(ra.regime.before == label);
+  CHECK(ra.regime.after == label);
+  CHECK(attribute<std::string>(a, "summary", "regime") == label);
+  CHECK_THAT(attribute<std::string>(a, "summary", "regime_classified_by"),
+             Catch::StartsWith("export, chute"));
+
+  // A stale label (as a run made before a classifier fix carries): replaced, the old one kept.
+  const fs::path stale = dir / "stale.h5", b = dir / "b.h5";
+  fs::copy_file(run, stale);
+  const std::string sr = label == "SR" ? "C" : "SR";
+  set_summary_attr(stale, "regime", &sr, 0);
+  const auto rb = dem::io::export_run(stale.string(), b.string(), {});
+  CHECK(rb.regime.before == sr);
+  CHECK(rb.regime.after == label);
+  CHECK(attribute<std::string>(b, "summary", "regime") == label);
+  CHECK(attribute<std::string>(b, "summary", "regime_at_run") == sr);
+  // Exported again: still the run's label first seen.
+  const fs::path b2 = dir / "b2.h5";
+  dem::io::export_run(b.string(), b2.string(), {});
+  CHECK(attribute<std::string>(b2, "summary", "regime_at_run") == sr);
+
+  // Inputs that do not reproduce (here the core height): the label is left as it is.
+  const fs::path odd = dir / "odd.h5", c = dir / "c.h5";
+  fs::copy_file(stale, odd);
+  set_summary_attr(odd, "core_z", nullptr, attribute<double>(run, "summary", "core_z") + 0.5);
+  const auto rc = dem::io::export_run(odd.string(), c.string(), {});
+  CHECK_FALSE(rc.regime.reproduced);
+  CHECK(rc.regime.after == sr);
+  CHECK(attribute<std::string>(c, "summary", "regime") == sr);
+  CHECK_THAT(rc.regime.note, Catch::Contains("differ"));
+  CHECK_THAT(attribute<std::string>(c, "summary", "regime_classified_by"),
+             Catch::StartsWith("run, kept by export"));
+}

@@ -100,12 +100,7 @@ TEST_CASE("resume refuses a finished run, a scene override and a foreign file",
 TEST_CASE("until_steady: a settling pile is steady, then averaged over run.average_window",
           "[dem][run][steady]") {
   const fs::path dir = test::scratch("until_steady");
-  auto sets = test::tiny_channel(1);
-  for (const char* s :
-       {"geometry.angle_deg=0", "run.mode=\"until_steady\"", "run.steady_window=1.0",
-        "run.steady_tolerance=0.05", "run.average_window=0.5", "run.max_duration=30",
-        "output.series_interval=0.05", "initial.speed=0.1"})
-    sets.push_back(s);
+  const auto sets = test::settling_pile();
   const auto r = dem::run_scene(test::run_options(dir / "s.h5", sets), test::quiet_control());
   REQUIRE(r.state == "steady");
   CHECK(r.steady);

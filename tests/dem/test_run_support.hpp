@@ -58,6 +58,18 @@ inline std::vector<std::string> tiny_channel(double duration) {
           "run.duration=" + std::to_string(duration)};
 }
 
+/// A pile at rest in the tiny channel (angle 0, a small initial speed) run until steady: steady
+/// after a few time units through the detector's absolute floors, then averaged for 0.5.
+inline std::vector<std::string> settling_pile() {
+  auto sets = tiny_channel(1);
+  for (const char* s :
+       {"geometry.angle_deg=0", "run.mode=\"until_steady\"", "run.steady_window=1.0",
+        "run.steady_tolerance=0.05", "run.average_window=0.5", "run.max_duration=30",
+        "output.series_interval=0.05", "initial.speed=0.1"})
+    sets.push_back(s);
+  return sets;
+}
+
 /// A fresh scratch directory per test (removed and recreated).
 inline fs::path scratch(const std::string& name) {
   const fs::path d =

@@ -19,12 +19,18 @@ struct Scalar {
 };
 
 struct RunSummary {
-  std::string path; // where it was read from (not stored)
+  std::string path;              // where it was read from (not stored)
   std::string state = "running"; // running | finished | steady | tripped
   bool steady = false;
   double steady_since = std::numeric_limits<double>::quiet_NaN(); // time the steady state began
   std::string regime = "not steady"; // U, SR, R-, C, AC or "not steady"
-  double duration = 0.0;             // simulated time units
+  /// Set when `chute dem export` classified the run again with later criteria and the label
+  /// changed: the label the run itself wrote. Empty otherwise.
+  std::string regime_at_run;
+  /// Which code gave `regime` ("export, chute <version>" / "run, kept by export, ..."); empty
+  /// for a run file, whose label is the run's.
+  std::string regime_classified_by;
+  double duration = 0.0; // simulated time units
   // Scene facts the downstream fits need (the full scene is in /scene as TOML text).
   double holdup = std::numeric_limits<double>::quiet_NaN();
   double angle_deg = std::numeric_limits<double>::quiet_NaN();
@@ -43,7 +49,7 @@ struct RunSummary {
     auto it = scalars.find(key);
     return it != scalars.end() && std::isfinite(it->second.value);
   }
-  double value(const std::string& key) const;  // throws InputError naming the key if absent
+  double value(const std::string& key) const;     // throws InputError naming the key if absent
   double stderr_of(const std::string& key) const; // NaN when unknown
 };
 

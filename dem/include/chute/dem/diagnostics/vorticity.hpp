@@ -25,7 +25,7 @@ struct RollAnalysis {
   double max_vorticity = std::numeric_limits<double>::quiet_NaN();
   /// Mean distance of the two roll centres from their nearest side wall (NaN: periodic / none).
   double roll_centre_distance = std::numeric_limits<double>::quiet_NaN();
-  int roll_sense = 0; ///< -1: R- (down at the centre), +1: up at the centre, 0: not a pair
+  int roll_sense = 0;       ///< -1: R- (down at the centre), +1: up at the centre, 0: not a pair
   double roll_strength = 0; ///< max |psi|
 };
 
@@ -33,5 +33,10 @@ struct RollAnalysis {
 RollAnalysis analyse_rolls(const Grid& g, const std::vector<double>& rho,
                            const std::vector<double>& jy, const std::vector<double>& jz,
                            const std::vector<double>& phi);
+
+/// The roll pair from r.streamfunction alone (sets roll_centre_distance, roll_sense,
+/// roll_strength): the last step of analyse_rolls, also run on a stored stream function when a
+/// finished run is classified again (`chute dem export`).
+void locate_rolls(const Grid& g, RollAnalysis& r);
 
 } // namespace chute::dem::diag

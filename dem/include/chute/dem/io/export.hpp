@@ -20,8 +20,21 @@ struct ExportOptions {
   double crop_margin = 1.0;
 };
 
+/// The regime label, classified again at export with this build's criteria (regime.hpp) from the
+/// file's summary scalars and its phi_smoothed and streamfunction fields. The label is replaced
+/// only when the core and roll centres found again equal those the run wrote (reproduced); the
+/// run's own label is then kept as /summary@regime_at_run, and /summary@regime_classified_by
+/// says which code gave the label. So a classifier fixed after a run does not leave stale labels
+/// in shared summaries.
+struct RegimeCheck {
+  std::string before, after; ///< the input's label, the label written
+  bool reproduced = false;   ///< the inputs found again equal the run's
+  std::string note;          ///< why the label was or was not classified again
+};
+
 /// What an export kept and dropped of /fields (also recorded in the attributes of /fields).
 struct ExportReport {
+  RegimeCheck regime;
   std::vector<std::string> kept_fields;    ///< 2-D fields written, in name order
   std::vector<std::string> dropped_fields; ///< by this export or an earlier one, in name order
   std::size_t n_z_original = 0, n_z = 0;   ///< grid rows of the run / of the output
