@@ -224,6 +224,22 @@ def recommend(rows, study):
     return chosen, lines
 
 
+def recommend_window(rows):
+    """Rule 3 of the README: the shortest window whose rms error over the tiling is matched by
+    its own mean in-window stderr (z <= 1.5 for V_L, mu_b, mu_w), i.e. whose error bar is honest."""
+    sr = [r for r in rows if r["study"] == "window" and r["n_windows"] > 1]
+    lines, chosen = [], None
+    for v in sorted({r["value"] for r in sr}):
+        zs = {q: next(r["z"] for r in sr if r["value"] == v and r["quantity"] == q)
+              for q in ("V_L", "mu_b", "mu_w")}
+        ok = all(math.isfinite(z) and z <= 1.5 for z in zs.values())
+        lines.append(f"- w = {g(v)}: {'honest' if ok else 'error bar too small'} ("
+                     + ", ".join(f"{q} z {g(z, 2)}" for q, z in zs.items()) + ")")
+        if ok and chosen is None:
+            chosen = v
+    return chosen, lines
+
+
 def g(x, p=4):
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{p}g}"
 
@@ -351,6 +367,14 @@ def main():
         print("\n".join(lines))
         print()
         print(f"-> cheapest qualifying {knob}: {g(chosen)}")
+        print()
+    chosen, lines = recommend_window(rows)
+    if lines:
+        print("Decision rule, window (shortest first; honest: rms error <= 1.5 x its in-window stderr):")
+        print()
+        print("\n".join(lines))
+        print()
+        print(f"-> shortest honest window: {g(chosen) if chosen is not None else 'none of those tried'}")
         print()
     if check:
         print("Check of the window analysis, whole span recomputed here vs the run's summary: " +
