@@ -31,7 +31,8 @@
 #   BUILD [build-bench] CHUTE [$BUILD/chute] NOBUILD [0] NICE [""] JOBS [1] FRESH [0: reuse
 #   finished run files of the same settings] SMOKE [0; 1: tiny durations, results under $OUT]
 #   L [10] W [10] H [4] THETA [30] SEED [1] SEEDS [$SEED] KN_LIST ["2e4 5e4 2e5 1e6"] SPC_LIST ["10 20 50 100"]
-#   KN_REF [2e5] SPC_REF [50] DURATION [250] AVG [150] STEADY_TOL [0.03]
+#   KN_REF [2e5] SPC_REF [50] COMBOS ["": "KN:SPC ..." pairs off both axes, error vs the stiffest]
+#   DURATION [250] AVG [150] STEADY_TOL [0.03]
 #   WIN_TRANSIENT [100] WIN_AVG [300] WINDOWS ["5 10 20 50"] WIN_SNAPSHOT [1.0]
 #   DIAGNOSTICS ['["profiles", "order", "boundaries"]'] OUT [$BUILD/accuracy-out] RESULTS [bench/results]
 #   PLOT [1: run notebooks/accuracy_cost.ipynb, PNGs into RESULTS]
@@ -48,7 +49,7 @@ if [ "$SMOKE" = 1 ]; then # every stage once in well under a minute: checks the 
 fi
 L=${L:-10} W=${W:-10} H=${H:-4} THETA=${THETA:-30} SEED=${SEED:-1} SEEDS=${SEEDS:-$SEED}
 KN_LIST=${KN_LIST:-2e4 5e4 2e5 1e6} SPC_LIST=${SPC_LIST:-10 20 50 100}
-KN_REF=${KN_REF:-2e5} SPC_REF=${SPC_REF:-50}
+KN_REF=${KN_REF:-2e5} SPC_REF=${SPC_REF:-50} COMBOS=${COMBOS:-}
 DURATION=${DURATION:-250} AVG=${AVG:-150} STEADY_TOL=${STEADY_TOL:-0.03}
 WIN_TRANSIENT=${WIN_TRANSIENT:-100} WIN_AVG=${WIN_AVG:-300} WINDOWS=${WINDOWS:-5 10 20 50}
 WIN_SNAPSHOT=${WIN_SNAPSHOT:-1.0}
@@ -121,6 +122,12 @@ for seed in $SEEDS; do
     scene "$n" "$KN_REF" "$spc" "$DURATION" "$AVG" 0.0 "$seed"
     echo "resolution,$spc,$KN_REF,$spc,$seed,$OUT/$n.h5" >>"$MANIFEST"; TODO[$n]=1
   done
+  for combo in $COMBOS; do # k_n:steps_per_collision, off both axes (a candidate default)
+    kn=${combo%%:*} spc=${combo##*:}
+    n=kn${kn}_spc${spc}_T${DURATION}_A${AVG}_s${seed}
+    scene "$n" "$kn" "$spc" "$DURATION" "$AVG" 0.0 "$seed"
+    echo "combined,$kn,$kn,$spc,$seed,$OUT/$n.h5" >>"$MANIFEST"; TODO[$n]=1
+  done
 done
 WIN_T=$($PY -c "print($WIN_TRANSIENT + $WIN_AVG)")
 WIN=window_kn${KN_REF}_spc${SPC_REF}_T${WIN_T}_A${WIN_AVG}_s${SEED}
@@ -157,7 +164,7 @@ fi
 [ "$fail" = 0 ] || { echo "accuracy_cost: some runs failed" >&2; exit 1; }
 
 STAMP=$(date -u +%F)
-CMDLINE="SMOKE=$SMOKE JOBS=$JOBS SEEDS=\"$SEEDS\" L=$L W=$W H=$H THETA=$THETA KN_LIST=\"$KN_LIST\" SPC_LIST=\"$SPC_LIST\" KN_REF=$KN_REF SPC_REF=$SPC_REF DURATION=$DURATION AVG=$AVG WIN_TRANSIENT=$WIN_TRANSIENT WIN_AVG=$WIN_AVG WINDOWS=\"$WINDOWS\" bench/accuracy_cost.sh"
+CMDLINE="SMOKE=$SMOKE JOBS=$JOBS SEEDS=\"$SEEDS\" L=$L W=$W H=$H THETA=$THETA KN_LIST=\"$KN_LIST\" SPC_LIST=\"$SPC_LIST\" KN_REF=$KN_REF SPC_REF=$SPC_REF COMBOS=\"$COMBOS\" DURATION=$DURATION AVG=$AVG WIN_TRANSIENT=$WIN_TRANSIENT WIN_AVG=$WIN_AVG WINDOWS=\"$WINDOWS\" bench/accuracy_cost.sh"
 CSV=$RESULTS/accuracy_cost$([ "$SMOKE" = 1 ] && echo -smoke || true).csv
 MD=$RESULTS/$STAMP-accuracy_cost$([ "$SMOKE" = 1 ] && echo -smoke || true).md
 {

@@ -187,7 +187,7 @@ def window_study(path, transient, windows):
     return rows, check, wall / dur
 
 
-def recommend(rows, study):
+def recommend(rows, study, against=None):
     """The decision rule of the README ("Recommended default for calibration runs"): the cheapest
     setting whose error in each of V_L, mu_b, mu_w is at most half the one-run uncertainty s* of
     the reference setting (so it adds at most ~12 % to one run's error in quadrature).
@@ -199,10 +199,13 @@ def recommend(rows, study):
     sr = [r for r in rows if r["study"] == study]
     if not sr:
         return None, []
-    ref_v = max(r["value"] for r in sr)
+    ref_rows = [r for r in rows if r["study"] == (against or study)]
+    if not ref_rows:
+        return None, []
+    ref_v = max(r["value"] for r in ref_rows)
     s_star = {}
     for q in ("V_L", "mu_b", "mu_w"):
-        r = next(r for r in sr if r["value"] == ref_v and r["quantity"] == q)
+        r = next(r for r in ref_rows if r["value"] == ref_v and r["quantity"] == q)
         s_star[q] = r["stderr"] * math.sqrt(r["n_seeds"]) if r.get("n_seeds", 1) > 1 else r["stderr"]
     lines, chosen = [], None
     for v in sorted({r["value"] for r in sr},
@@ -210,14 +213,16 @@ def recommend(rows, study):
         why, ok = [], True
         for q in ("V_L", "mu_b", "mu_w"):
             r = next(r for r in sr if r["value"] == v and r["quantity"] == q)
-            small = abs(r["error"]) <= 0.5 * s_star[q] or v == ref_v
+            small = abs(r["error"]) <= 0.5 * s_star[q] or (v == ref_v and against is None)
             unresolved = math.isfinite(r["z"]) and abs(r["z"]) < 2
             ok = ok and small
             verdict = "ok" if small else ("inconclusive" if unresolved else "fails")
             why.append(f"{q} error {g(r['error'], 2)} vs s*/2 {g(0.5 * s_star[q], 2)}, "
                        f"z {g(r['z'], 2)} ({verdict})")
         wall = next(r["wall_s"] for r in sr if r["value"] == v)
-        lines.append(f"- {g(v)} (wall {g(wall, 3)} s): {'qualifies' if ok else 'does not qualify'}; "
+        spc = next(r["steps_per_collision"] for r in sr if r["value"] == v)
+        label = f"k_n {g(v)}, steps_per_collision {g(spc)}" if against else g(v)
+        lines.append(f"- {label} (wall {g(wall, 3)} s): {'qualifies' if ok else 'does not qualify'}; "
                      + "; ".join(why))
         if ok and chosen is None:
             chosen = v
@@ -261,15 +266,19 @@ def main():
     runs = {m["path"]: read_run(m["path"]) for m in man}
     rows = []
     seeds_of = {}
-    for study, key in (("stiffness", "kn"), ("resolution", "spc")):
+    refs = {}
+    # "combined": (k_n, steps_per_collision) pairs off both axes (one pair per k_n), measured
+    # against the stiffness study's reference.
+    for study, key in (("stiffness", "kn"), ("resolution", "spc"), ("combined", "kn")):
         pts = {}
         for m in man:
             if m["study"] == study:
                 pts.setdefault(float(m[key]), []).append(m)
-        if not pts:
+        if not pts or (study == "combined" and "stiffness" not in refs):
             continue
         stats = {v: ensemble([runs[m["path"]] for m in ms]) for v, ms in pts.items()}
-        R = stats[max(pts)]  # the stiffest / the finest
+        R = refs["stiffness"] if study == "combined" else stats[max(pts)]  # stiffest / finest
+        refs[study] = R
         for v in sorted(pts):
             ms = pts[v]
             rs = [runs[m["path"]] for m in ms]
@@ -315,8 +324,9 @@ def main():
 
     titles = {"stiffness": "Stiffness k_n (steps_per_collision %g); error vs the stiffest" % (a.spc_ref or 0),
               "resolution": "Resolution steps_per_collision (k_n %g); error vs the finest" % (a.kn_ref or 0),
+              "combined": "Combined settings (k_n, steps_per_collision); error vs the stiffest of the stiffness study",
               "window": "Averaging window (one long run at k_n %g, steps_per_collision %g); error = rms over the windows tiling the span vs the whole span" % (a.kn_ref or 0, a.spc_ref or 0)}
-    for study in ("stiffness", "resolution", "window"):
+    for study in ("stiffness", "resolution", "combined", "window"):
         sr = [r for r in rows if r["study"] == study]
         if not sr:
             continue
@@ -331,7 +341,8 @@ def main():
         for v in sorted({r["value"] for r in sr}):
             rr = {r["quantity"]: r for r in sr if r["value"] == v}
             r0 = rr[QUANTITIES[0]]
-            label = g(v) + (f" ({r0['n_windows']} windows)" if study == "window" else "")
+            label = g(v) + (f" ({r0['n_windows']} windows)" if study == "window" else
+                            f" / {g(r0['steps_per_collision'])}" if study == "combined" else "")
             line = f"| {label} | {r0['steps']} | {g(r0['wall_s'], 3)} |"
             if ens:
                 line += f" {r0['n_seeds']} | {r0['steady']}/{r0['n_seeds']} |"
@@ -358,8 +369,9 @@ def main():
                     line += f" {vals} | {g(r['stderr'], 2)} / {g(r['within_stderr'], 2)} |"
                 print(line)
             print()
-    for study, knob in (("stiffness", "k_n"), ("resolution", "steps_per_collision")):
-        chosen, lines = recommend(rows, study)
+    for study, knob in (("stiffness", "k_n"), ("resolution", "steps_per_collision"),
+                        ("combined", "k_n")):
+        chosen, lines = recommend(rows, study, "stiffness" if study == "combined" else None)
         if not lines:
             continue
         print(f"Decision rule, {study} (cheapest first; s* = one-run scatter of the reference):")
