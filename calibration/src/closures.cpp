@@ -247,9 +247,21 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
   // 2. scaling
   std::vector<ScalingPoint> sp = scaling_points_from_runs(in.runs, c.skipped);
   sp.insert(sp.end(), in.scaling_points.begin(), in.scaling_points.end());
-  if (sp.size() > 3)
+  // V_L = H^alpha (a + b sin theta): at one holdup H^alpha only rescales a and b, so alpha is
+  // not identifiable however many angles there are; say so instead of fitting a singular model.
+  std::vector<double> holdups;
+  for (const auto& p : sp)
+    if (std::none_of(holdups.begin(), holdups.end(),
+                     [&](double h) { return std::abs(h - p.holdup) <= 1e-9 * h; }))
+      holdups.push_back(p.holdup);
+  if (sp.size() > 3 && holdups.size() >= 2)
     c.scaling = fit_scaling(sp);
-  else
+  else if (sp.size() > 3) {
+    std::ostringstream h;
+    h << holdups.front();
+    c.notes.push_back("scaling: " + std::to_string(sp.size()) + " points at one holdup (H = " +
+                      h.str() + "): alpha is not identifiable without a second holdup; not fitted");
+  } else
     c.notes.push_back("scaling: " + std::to_string(sp.size()) +
                       " points, not enough for alpha, a, b");
   if (c.scaling && c.scaling->ok()) {

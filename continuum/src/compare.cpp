@@ -81,6 +81,7 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     m.pass = m.rel_error <= opt.tolerance;
     rc.metrics.push_back(m);
   };
+  std::string transverse_status; // set when the transverse model has no steady profile
   add("V_L", p.V_L);
   add("V_b", p.V_b);
   add("mu_b", p.mu_b);
@@ -94,6 +95,8 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     if (t.status == Status::steady) {
       m.rel_error = profile_rms_relative(t.y, t.vx_y, y->second, vx->second);
       m.pass = m.rel_error <= opt.tolerance;
+    } else {
+      transverse_status = to_string(t.status);
     }
     rc.metrics.push_back(m);
   }
@@ -101,8 +104,10 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   for (const auto& m : rc.metrics)
     if (!m.pass) {
       rc.outcome = "fail";
-      rc.reason += (rc.reason.empty() ? "" : ", ") + m.key + " off by " +
-                   json_number(m.rel_error * 100.0) + " %";
+      rc.reason += (rc.reason.empty() ? "" : ", ") + m.key +
+                   (m.key == "profile_vx_y" && !transverse_status.empty()
+                        ? ": the transverse model predicts " + transverse_status
+                        : " off by " + json_number(m.rel_error * 100.0) + " %");
     }
   return rc;
 }

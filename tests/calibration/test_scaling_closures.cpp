@@ -248,3 +248,29 @@ TEST_CASE("scaling: 1-sigma intervals cover the truth ~68 % over 400 noise draws
     CHECK(f < 0.68 + 3.5 * 0.0233);
   }
 }
+
+TEST_CASE("fit_closures: runs at one holdup leave the scaling unfitted and say why",
+          "[calibration][closures][degenerate]") {
+  // Four angles at H = 4 (the first DEM dataset): H^alpha only rescales a and b.
+  InputSet in;
+  in.runs = synthetic_runs(Truth{}, 78, {4});
+  REQUIRE(in.runs.size() > 3);
+  ClosureOptions o;
+  o.friction.mu_sat = 0.593;
+  const Closures one = fit_closures(in, o);
+  CHECK_FALSE(one.scaling);
+  CHECK(one.alpha_used == paper::alpha);
+  bool said = false;
+  for (const auto& n : one.notes)
+    said = said || (n.find("one holdup (H = 4)") != std::string::npos &&
+                    n.find("not identifiable") != std::string::npos);
+  CHECK(said);
+  REQUIRE(one.friction);
+  CHECK(one.friction->ok()); // mu(Fr) does not need a second holdup
+
+  // A second holdup makes it identifiable: the fit runs.
+  in.runs = synthetic_runs(Truth{}, 78, {4, 8});
+  const Closures two = fit_closures(in, o);
+  REQUIRE(two.scaling);
+  CHECK(two.scaling->ok());
+}

@@ -8,9 +8,10 @@ log=$("$chute" calibrate closures "$@" --include-unsteady --allow-partial -o "$o
 rc=$?
 echo "$log"
 [ $rc -eq 0 ] || { echo "FAIL: calibrate closures exit $rc"; fail=1; }
-# Strict mode uses only the steady runs (20, 25, 30 deg): enough for mu(Fr).
+# Strict mode uses only the steady runs (all four now): enough for mu(Fr); the scaling is noted as not
+# identifiable (one holdup) and not fitted, which strict mode accepts.
 "$chute" calibrate closures "$@" -o "$out/strict.toml" >/dev/null 2>&1
-[ $? -eq 0 ] || { echo "FAIL: strict calibration on the three steady runs should fit (exit 0)"; fail=1; }
+[ $? -eq 0 ] || { echo "FAIL: strict calibration on the four steady runs should fit (exit 0)"; fail=1; }
 for f in "$out/calib.toml" "$out/strict.toml"; do
 /usr/bin/python3 - "$f" <<'PY' || fail=1
 import sys, tomllib
@@ -24,15 +25,20 @@ assert "scaling" not in c, "one holdup cannot identify alpha; the scaling table 
 PY
 done
 echo "$log" | grep -q "not identifiable" || { echo "FAIL: scaling not reported as not identifiable"; fail=1; }
-# The steady 20 and 25 deg runs agree with the model at the default tolerance ...
-"$chute" compare --calib "$out/calib.toml" --include-unsteady "$1" "$2" || { echo "FAIL: compare 20/25 deg"; fail=1; }
-# ... at 30 deg (steady, supported core) V_L agrees but the transverse v_x(y) profile does not,
-# and 40 deg (not steady, still accelerating) is far below the model's steady V_L.
-"$chute" compare --calib "$out/calib.toml" --include-unsteady "$3" "$4" >"$out/compare_fast.txt" 2>&1
-[ $? -eq 1 ] || { echo "FAIL: compare 30/40 deg should fail"; fail=1; }
+# The 20 deg run agrees with the model at the default tolerance (25 %) in V_L, V_b, mu_b and the
+# transverse profile v_x(y) ...
+"$chute" compare --calib "$out/calib.toml" "$1" || { echo "FAIL: compare 20 deg"; fail=1; }
+# ... at 25, 30 and 40 deg V_L, V_b and mu_b agree but v_x(y) does not: 25 deg just outside
+# (26 %), 30 deg (supported core) far off, and at 40 deg the transverse model has no steady state.
+"$chute" compare --calib "$out/calib.toml" "$2" "$3" "$4" >"$out/compare_fast.txt" 2>&1
+[ $? -eq 1 ] || { echo "FAIL: compare 25/30/40 deg should fail (profiles)"; fail=1; }
 cat "$out/compare_fast.txt"
-grep -A1 "H4_theta30.h5  (H 4, theta 30 deg): profile_vx_y off" "$out/compare_fast.txt" | grep -q "V_L: .* ok" ||
-  { echo "FAIL: 30 deg: V_L should agree and only the profile differ"; fail=1; }
-grep -A1 "H4_theta40.h5" "$out/compare_fast.txt" | grep -q "V_L: .* FAIL" ||
-  { echo "FAIL: 40 deg: V_L should be off (not steady)"; fail=1; }
+for a in 25 30 40; do
+  grep -A3 "H4_theta$a.h5  (H 4, theta $a deg): profile_vx_y" "$out/compare_fast.txt" |
+    grep -q "V_L: .* ok" || { echo "FAIL: $a deg: V_L should agree and only the profile differ"; fail=1; }
+  grep -A3 "H4_theta$a.h5  (H 4" "$out/compare_fast.txt" | grep -Eq "^ +(V_b|mu_b): .* FAIL" &&
+    { echo "FAIL: $a deg: V_b, mu_b should agree"; fail=1; }
+done
+grep -q "H4_theta40.h5  (H 4, theta 40 deg): profile_vx_y: the transverse model predicts runaway" \
+  "$out/compare_fast.txt" || { echo "FAIL: 40 deg: the transverse model should be reported runaway"; fail=1; }
 exit $fail
