@@ -53,6 +53,9 @@ void write_run_summary(long long file_id, const RunSummary& s) {
   h5::attr(g.id(), "state", s.state);
   h5::attr(g.id(), "steady", s.steady ? 1 : 0);
   h5::attr(g.id(), "regime", s.regime);
+  if (!s.regime_at_run.empty()) h5::attr(g.id(), "regime_at_run", s.regime_at_run);
+  if (!s.regime_classified_by.empty())
+    h5::attr(g.id(), "regime_classified_by", s.regime_classified_by);
   const double fixed[] = {s.steady_since, s.duration,       s.holdup,        s.angle_deg, s.length,
                           s.width,        s.grain_friction, s.wall_friction, s.stiffness};
   for (size_t i = 0; i < std::size(kFixedDoubles); ++i)

@@ -96,3 +96,26 @@ TEST_CASE("dem info: missing, foreign, truncated, corrupted and newer files", "[
     CHECK((rc == 0 || rc == 2));
   }
 }
+
+TEST_CASE("a summary's regime provenance survives a write and a read, and is absent by default",
+          "[dem][run][info]") {
+  const fs::path dir = test::scratch("info_regime_provenance");
+  runfile::RunSummary s;
+  s.state = "steady";
+  s.steady = true;
+  s.regime = "R-";
+  s.scalars["V_L"] = {1.5, 0.1};
+  runfile::write_run_summary_file((dir / "plain.h5").string(), s);
+  const auto plain = runfile::read_run_summary((dir / "plain.h5").string());
+  CHECK(plain.regime == "R-");
+  CHECK(plain.regime_at_run.empty());
+  CHECK(plain.regime_classified_by.empty());
+  s.regime_at_run = "SR";
+  s.regime_classified_by = "export, chute test";
+  runfile::write_run_summary_file((dir / "relabelled.h5").string(), s);
+  const auto back = runfile::read_run_summary((dir / "relabelled.h5").string());
+  CHECK(back.regime == "R-");
+  CHECK(back.regime_at_run == "SR");
+  CHECK(back.regime_classified_by == "export, chute test");
+  CHECK(back.scalars.size() == 1); // the labels are not read as scalars
+}
