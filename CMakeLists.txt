@@ -8,13 +8,20 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 # No -ffast-math: bit-for-bit reproducibility and IEEE NaN tripwires need strict FP.
+# Three flags that change no value but let the force loop vectorise (dem/src/force_loop.hpp):
+# -fno-math-errno (sqrt of a negative is NaN either way; nothing reads errno), -fno-trapping-math
+# (no FP traps are ever enabled, so a division may be computed in every lane and selected), and
+# -ffp-contract=off, so a -march=native build does not fuse a*b+c in one loop and not in another:
+# vector and scalar paths give the same bits.
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(CHUTE_BUILD_TESTS "Build the test suite" ON)
 option(CHUTE_NATIVE "Tune for the build machine (-march=native)" OFF)
 if(CHUTE_NATIVE)
   add_compile_options(-march=native)
+  add_compile_definitions(CHUTE_NATIVE_BUILD)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

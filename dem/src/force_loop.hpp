@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -14,6 +15,62 @@
 
 namespace chute::dem {
 
+/// One thread's lane buffers: the touching contacts of a block of grains as a structure of
+/// arrays, so the contact law runs over them in one loop the compiler vectorises (the law is
+/// branch-free). Columns of `capacity` doubles each, in one allocation.
+struct ContactBatch {
+  enum Col : std::size_t {
+    kDx,
+    kDy,
+    kDz,
+    kRsum,
+    kRi,
+    kRj,
+    kMi,
+    kMj, // geometry (kRsum: a wall's overlap), bodies
+    kVx,
+    kVy,
+    kVz,
+    kAx,
+    kAy,
+    kAz, // v_i - v_j and R_i w_i + R_j w_j
+    kHx,
+    kHy,
+    kHz, // tangential history, in and out
+    kFx,
+    kFy,
+    kFz,
+    kTix,
+    kTiy,
+    kTiz,
+    kTjx,
+    kTjy,
+    kTjz, // force on i, torques on i and j
+    kDelta,
+    kElasticN,
+    kElasticT,
+    kDiss, // for measured steps only
+    kColumns
+  };
+  std::size_t capacity = 0, stride = 0;
+  std::vector<double> data;
+  std::vector<std::uint32_t> entry, gi; ///< list entry (or wall) and grain i of each lane
+  std::vector<std::uint32_t> apart;     ///< entries (walls) found apart: history to zero
+
+  void reserve(std::size_t cap) {
+    if (cap <= capacity) return;
+    capacity = cap;
+    // Columns a power of two apart would share cache sets (30 of them are live in the kernel
+    // loop): skew each by one cache line.
+    stride = (cap + 7) / 8 * 8 + 8;
+    data.assign(kColumns * stride, 0.0);
+    entry.assign(cap, 0);
+    gi.assign(cap, 0);
+    apart.assign(cap, 0);
+  }
+  double* col(Col c) noexcept { return data.data() + c * stride; }
+};
+
 /// How the grains are shared among threads: contiguous index ranges of about equal estimated
 /// cost (list entries, touching pairs and walls), cut again after every list rebuild. Each pair is
 /// listed once, with j > i, so a thread writes the forces of its own range directly and those of
@@ -22,10 +79,14 @@ namespace chute::dem {
 /// thread count; nothing of it is used with one thread, where the loop writes the forces directly.
 struct ThreadWork {
   int threads = 1;
-  std::vector<std::size_t> begin;      ///< threads + 1 range bounds
-  std::vector<std::size_t> reach;      ///< per thread: 1 + the largest partner index it lists
-  std::vector<std::vector<Vec3>> f, t; ///< per-thread buffers, zero between evaluations
-  std::vector<std::uint64_t> cost;     ///< estimated cost per grain (threads > 1)
+  std::vector<std::size_t> begin;         ///< threads + 1 range bounds
+  std::vector<std::size_t> reach;         ///< per thread: 1 + the largest partner index it lists
+  std::vector<std::vector<Vec3>> f, t;    ///< per-thread buffers, zero between evaluations
+  std::vector<std::uint64_t> cost;        ///< estimated cost per grain (threads > 1)
+  std::vector<ContactBatch> pairs, walls; ///< lane buffers, per thread
+  /// A block of grains holds at most this many list entries and grains: enough lanes to keep
+  /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
+  static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
 
   /// Cuts the ranges for the list as it is now (call after every rebuild or state load). The
   /// weights come from the positions at the rebuild, which a checkpoint holds, so a resumed run
@@ -37,6 +98,13 @@ struct ThreadWork {
     begin[0] = 0;
     reach.assign(threads, 0);
     cost.clear();
+    std::size_t widest = 0; // a block holds at least one grain, whatever its entry count
+    for (std::size_t i = 0; i < n; ++i)
+      widest = std::max<std::size_t>(widest, nl.offsets[i + 1] - nl.offsets[i]);
+    pairs.resize(threads);
+    walls.resize(threads);
+    for (auto& b : pairs) b.reserve(std::max(kBlockEntries, widest));
+    for (auto& b : walls) b.reserve(3 * kBlockGrains);
     if (threads == 1 || n == 0) {
       f.clear();
       t.clear();
@@ -84,6 +152,20 @@ struct ThreadWork {
   }
 };
 
+// The passes stay separate functions (called once per block, so the calls cost nothing) so a
+// profiler shows each by name.
+#define CHUTE_PASS __attribute__((noinline))
+// The two contact-law passes are compiled three times, for SSE2 (any x86-64), AVX2 and AVX-512F,
+// and the loader picks the widest the machine has (GCC function multiversioning). The results
+// are the same bits in all three: the law uses only +, -, *, /, sqrt and selects, each exact in
+// IEEE arithmetic, and -ffp-contract=off forbids fused multiply-adds (CMakeLists.txt).
+// A -march=native build (CHUTE_NATIVE) already targets its machine and needs no clones.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(CHUTE_NATIVE_BUILD)
+#define CHUTE_LAW_PASS __attribute__((noinline, target_clones("default", "avx2", "avx512f")))
+#else
+#define CHUTE_LAW_PASS CHUTE_PASS
+#endif
+
 struct ForceLoopContext {
   EngineState& state;
   const Periodicity& box;
@@ -129,12 +211,6 @@ private:
     ThreadWork& work = ctx.work;
     const int nt = work.threads;
     // Per-thread partial sums, reduced in thread order: deterministic for a given thread count.
-    struct Partial {
-      std::array<Vec3, 3> wall_force{};
-      std::size_t pair_contacts = 0, wall_contacts = 0;
-      double max_overlap = 0, elastic = 0, dissipated = 0;
-      std::vector<ContactRecord> records;
-    };
     std::vector<Partial> partial(Measure ? nt : 0);
     const double L = ctx.box.length, W = ctx.box.width;
     const double dt = ctx.dt;
@@ -149,62 +225,35 @@ private:
       Vec3* const BF = nt > 1 ? work.f[tid].data() : F;
       Vec3* const BT = nt > 1 ? work.t[tid].data() : T;
       [[maybe_unused]] Partial* part = Measure ? &partial[tid] : nullptr;
-      double* diss = nullptr;
-      if constexpr (Measure) diss = &part->dissipated;
       for (std::size_t i = lo; i < hi; ++i) {
         F[i] = p.m[i] * ctx.gravity;
         T[i] = Vec3{};
       }
 
-      for (std::size_t i = lo; i < hi; ++i) {
-        const Vec3 xi = p.x[i], vi = p.v[i], wi = p.w[i];
-        const double ri = p.r[i], mi = p.m[i];
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
-          const PairEntry& en = nl.entries[e];
-          const std::uint32_t j = en.j;
-          const Vec3 xj{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
-          const Vec3 d = xi - xj;
-          const double r2 = norm2(d);
-          const double rsum = ri + p.r[j];
-          if (r2 >= rsum * rsum) {
-            if constexpr (Tangential::kHasHistory) nl.history[e] = Vec3{};
-            continue;
-          }
-          const double dist = std::sqrt(r2);
-          const Vec3 nrm = (1.0 / dist) * d;
-          const double delta = rsum - dist;
-          const double m_eff = mi * p.m[j] / (mi + p.m[j]);
-          const Vec3 v_rel = vi - p.v[j] - cross(ri * wi + p.r[j] * p.w[j], nrm);
-          Vec3* xi_hist = nullptr;
-          if constexpr (Tangential::kHasHistory) xi_hist = &nl.history[e];
-          const ContactForce cf = pair_.evaluate(nrm, delta, v_rel, m_eff, dt, xi_hist, diss);
-          const bool own = j < hi;
-          F[i] += cf.total;
-          (own ? F : BF)[j] -= cf.total;
-          if constexpr (Tangential::kHasTorque) {
-            const Vec3 tq = cross(nrm, cf.tangential);
-            T[i] -= ri * tq;
-            (own ? T : BT)[j] -= p.r[j] * tq;
-          }
-          if constexpr (Measure) {
-            ++part->pair_contacts;
-            part->max_overlap = std::max(part->max_overlap, delta);
-            part->elastic += pair_.normal.elastic_energy(delta);
-            if constexpr (Tangential::kHasHistory)
-              part->elastic += pair_.tangential.elastic_energy(*xi_hist);
-            if (records)
-              part->records.push_back({std::uint32_t(i), std::int32_t(j), xi, xj, cf.total});
-          }
-        }
-        // Walls: bodies of infinite radius and mass at rest, the same law with its own constants.
-        wall_contact<Measure>(p, i, kBase, Vec3{0, 0, 1}, ri - xi.z, F, T, diss, part, records,
-                              ctx.state.wall_history, dt);
-        if constexpr (SideWalls) {
-          wall_contact<Measure>(p, i, kWallLow, Vec3{0, 1, 0}, ri - xi.y, F, T, diss, part, records,
-                                ctx.state.wall_history, dt);
-          wall_contact<Measure>(p, i, kWallHigh, Vec3{0, -1, 0}, ri - (W - xi.y), F, T, diss, part,
-                                records, ctx.state.wall_history, dt);
-        }
+      // Blocks of grains, each in three passes: find the touching list entries and walls (no
+      // branch on the outcome: a mispredicted branch per entry cost more than the contact law)
+      // and gather them into lanes; evaluate the law over all lanes at once; add the forces in
+      // list order, then the walls grain by grain. A grain's force receives its partners' terms
+      // (from grains before it), then its own pairs', then its walls', exactly the order of a
+      // contact-by-contact loop; the law's arithmetic is the same per lane; so the result is
+      // that loop's, bit for bit.
+      ContactBatch& pb = work.pairs[tid];
+      ContactBatch& wb = work.walls[tid];
+      for (std::size_t i0 = lo; i0 < hi;) {
+        std::size_t i1 = i0 + 1;
+        while (i1 < hi && i1 - i0 < ThreadWork::kBlockGrains &&
+               nl.offsets[i1 + 1] - nl.offsets[i0] <= pb.capacity)
+          ++i1;
+        const std::size_t n = find_pairs(p, nl, pb, i0, i1, L, W);
+        load_pairs(p, nl, pb, n, L, W);
+        const std::size_t m = find_walls(p, ctx.state.wall_history, wb, i0, i1, W);
+        evaluate_pairs<Measure>(pb, n, dt);
+        evaluate_walls<Measure>(wb, m, dt);
+        for (std::size_t k = 0; k < n; ++k)
+          scatter_pair<Measure>(p, nl, pb, k, hi, F, T, BF, BT, part, records, L, W);
+        for (std::size_t k = 0; k < m; ++k)
+          scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, records);
+        i0 = i1;
       }
       if (nt > 1) {
 #pragma omp barrier
@@ -238,31 +287,256 @@ private:
     }
   }
 
-  template <bool Measure, class Part>
-  void wall_contact(Particles& p, std::size_t i, int wall, const Vec3& nrm, double delta, Vec3* F,
-                    Vec3* T, double* diss, Part* part, std::vector<ContactRecord>* records,
-                    std::array<std::vector<Vec3>, 3>& wall_history, double dt) noexcept {
-    Vec3* xi_hist = nullptr;
-    if constexpr (Tangential::kHasHistory) xi_hist = &wall_history[wall][i];
-    if (delta <= 0.0) {
-      if constexpr (Tangential::kHasHistory) *xi_hist = Vec3{};
-      return;
+  struct Partial {
+    std::array<Vec3, 3> wall_force{};
+    std::size_t pair_contacts = 0, wall_contacts = 0;
+    double max_overlap = 0, elastic = 0, dissipated = 0;
+    std::vector<ContactRecord> records;
+  };
+  using C = ContactBatch;
+
+  /// All bits zero (-0.0 is not: a reset history is +0, as a fresh one).
+  static bool is_zero(const Vec3& v) noexcept {
+    return (std::bit_cast<std::uint64_t>(v.x) | std::bit_cast<std::uint64_t>(v.y) |
+            std::bit_cast<std::uint64_t>(v.z)) == 0;
+  }
+
+  /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
+  /// every entry is written, the count advances only for touching ones); the entries found
+  /// apart get their history reset. Returns the number of lanes.
+  CHUTE_PASS static std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
+                                           std::size_t i0, std::size_t i1, double L,
+                                           double W) noexcept {
+    std::uint32_t* const entry = b.entry.data();
+    std::uint32_t* const gi = b.gi.data();
+    std::uint32_t* const apart = b.apart.data();
+    std::size_t n = 0, na = 0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const Vec3 xi = p.x[i];
+      const double ri = p.r[i];
+      for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+        const PairEntry& en = nl.entries[e];
+        const std::uint32_t j = en.j;
+        const Vec3 d = xi - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+        const double rs = ri + p.r[j];
+        const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
+        entry[n] = e, gi[n] = std::uint32_t(i);
+        n += touching;
+        if constexpr (Tangential::kHasHistory) {
+          apart[na] = e;
+          na += !touching;
+        }
+      }
     }
-    const double ri = p.r[i];
-    const Vec3 v_rel = p.v[i] - cross(ri * p.w[i], nrm); // R_wall omega_wall = 0, v_wall = 0
-    const ContactForce cf = wall_.evaluate(nrm, delta, v_rel, p.m[i], dt, xi_hist, diss);
-    F[i] += cf.total;
-    if constexpr (Tangential::kHasTorque) T[i] -= ri * cross(nrm, cf.tangential);
+    if constexpr (Tangential::kHasHistory)
+      for (std::size_t k = 0; k < na; ++k) nl.history[apart[k]] = Vec3{};
+    return n;
+  }
+
+  /// Pass 1b: geometry and the bodies' data of the n touching lanes. The geometry repeats the
+  /// filter's operations, so it has the same bits.
+  CHUTE_PASS static void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
+                                    std::size_t n, double L, double W) noexcept {
+    const std::uint32_t* const entry = b.entry.data();
+    const std::uint32_t* const gi = b.gi.data();
+    double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
+    double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
+    double *const mi = b.col(C::kMi), *const mj = b.col(C::kMj);
+    double *const vx = b.col(C::kVx), *const vy = b.col(C::kVy), *const vz = b.col(C::kVz);
+    double *const ax = b.col(C::kAx), *const ay = b.col(C::kAy), *const az = b.col(C::kAz);
+    double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = gi[k];
+      const PairEntry& en = nl.entries[entry[k]];
+      const std::uint32_t j = en.j;
+      const Vec3 d = p.x[i] - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+      dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
+      ri[k] = p.r[i], rj[k] = p.r[j], mi[k] = p.m[i], mj[k] = p.m[j];
+      const Vec3 v = p.v[i] - p.v[j];
+      vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
+      if constexpr (Tangential::kHasTorque) {
+        const Vec3 a = p.r[i] * p.w[i] + p.r[j] * p.w[j];
+        ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
+      }
+      if constexpr (Tangential::kHasHistory) {
+        const Vec3& h = nl.history[entry[k]];
+        hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
+      }
+    }
+  }
+
+  /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
+  /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
+  /// columns and the overlap in kRsum. A wall is a body of infinite radius and mass at rest:
+  /// the same law with its own constants.
+  CHUTE_PASS static std::size_t find_walls(const Particles& p,
+                                           std::array<std::vector<Vec3>, 3>& history,
+                                           ContactBatch& b, std::size_t i0, std::size_t i1,
+                                           double W) noexcept {
+    std::uint32_t* const wall = b.entry.data();
+    std::uint32_t* const gi = b.gi.data();
+    double* const delta = b.col(C::kRsum);
+    double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
+    std::size_t m = 0;
+    constexpr int kWalls = SideWalls ? 3 : 1;
+    for (int w = 0; w < kWalls; ++w) {
+      [[maybe_unused]] Vec3* const h = history[w].data();
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double ri = p.r[i];
+        const double dl = w == kBase      ? ri - p.x[i].z
+                          : w == kWallLow ? ri - p.x[i].y
+                                          : ri - (W - p.x[i].y);
+        const bool touching = !(dl <= 0.0); // NaN counts, as for pairs
+        wall[m] = std::uint32_t(w), gi[m] = std::uint32_t(i);
+        m += touching;
+        if constexpr (Tangential::kHasHistory) // a contact that ended: rare, well predicted
+          if (!touching && !is_zero(h[i])) h[i] = Vec3{};
+      }
+    }
+    double *const ri = b.col(C::kRi), *const mi = b.col(C::kMi);
+    double *const vx = b.col(C::kVx), *const vy = b.col(C::kVy), *const vz = b.col(C::kVz);
+    double *const ax = b.col(C::kAx), *const ay = b.col(C::kAy), *const az = b.col(C::kAz);
+    double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t i = gi[k];
+      const std::uint32_t w = wall[k];
+      // The same operations as the test above, so the same bits.
+      delta[k] = w == kBase      ? p.r[i] - p.x[i].z
+                 : w == kWallLow ? p.r[i] - p.x[i].y
+                                 : p.r[i] - (W - p.x[i].y);
+      nx[k] = 0.0, ny[k] = w == kWallLow ? 1.0 : w == kWallHigh ? -1.0 : 0.0;
+      nz[k] = w == kBase ? 1.0 : 0.0;
+      ri[k] = p.r[i], mi[k] = p.m[i];
+      vx[k] = p.v[i].x, vy[k] = p.v[i].y, vz[k] = p.v[i].z;
+      if constexpr (Tangential::kHasTorque) {
+        const Vec3 a = p.r[i] * p.w[i];
+        ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
+      }
+      if constexpr (Tangential::kHasHistory) {
+        const Vec3& h = history[w][i];
+        hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
+      }
+    }
+    return m;
+  }
+
+  /// Pass 2: the pair law on every lane. One loop without branches (the sub-models use
+  /// selects), which the compiler turns into vector instructions: the square roots and
+  /// divisions of several contacts overlap instead of waiting on each other. `ivdep`: the
+  /// columns are disjoint.
+  template <bool Measure>
+  CHUTE_LAW_PASS void evaluate_pairs(ContactBatch& b, std::size_t n, double dt) const noexcept {
+    const double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
+    const double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
+    const double *const mi = b.col(C::kMi), *const mj = b.col(C::kMj);
+#pragma GCC ivdep
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec3 d{dx[k], dy[k], dz[k]};
+      const double dist = std::sqrt(norm2(d));
+      const Vec3 nrm = (1.0 / dist) * d;
+      const double delta = (ri[k] + rj[k]) - dist;
+      lane<Measure>(pair_, b, k, nrm, delta, mi[k] * mj[k] / (mi[k] + mj[k]), dt);
+    }
+  }
+
+  /// Pass 2 for the wall lanes: the reduced mass is the grain's own.
+  template <bool Measure>
+  CHUTE_LAW_PASS void evaluate_walls(ContactBatch& b, std::size_t m, double dt) const noexcept {
+    const double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
+    const double *const delta = b.col(C::kRsum), *const mi = b.col(C::kMi);
+#pragma GCC ivdep
+    for (std::size_t k = 0; k < m; ++k)
+      lane<Measure>(wall_, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k], mi[k], dt);
+  }
+
+  /// One lane of pass 2: relative velocity at the contact point, the law, and what pass 3 adds.
+  template <bool Measure>
+  CHUTE_INLINE static void lane(const ContactLaw<Tangential>& law, ContactBatch& b, std::size_t k,
+                                const Vec3& nrm, double delta, double m_eff, double dt) noexcept {
+    Vec3 v_rel{b.col(C::kVx)[k], b.col(C::kVy)[k], b.col(C::kVz)[k]};
+    // The spin term is tangential: a variant without torques (spins never change) skips it.
+    if constexpr (Tangential::kHasTorque)
+      v_rel = v_rel - cross(Vec3{b.col(C::kAx)[k], b.col(C::kAy)[k], b.col(C::kAz)[k]}, nrm);
+    Vec3 xi{};
+    if constexpr (Tangential::kHasHistory)
+      xi = Vec3{b.col(C::kHx)[k], b.col(C::kHy)[k], b.col(C::kHz)[k]};
+    double lane_diss = 0.0;
+    const ContactForce cf =
+        law.evaluate(nrm, delta, v_rel, m_eff, dt, &xi, Measure ? &lane_diss : nullptr);
+    b.col(C::kFx)[k] = cf.total.x, b.col(C::kFy)[k] = cf.total.y, b.col(C::kFz)[k] = cf.total.z;
+    if constexpr (Tangential::kHasHistory)
+      b.col(C::kHx)[k] = xi.x, b.col(C::kHy)[k] = xi.y, b.col(C::kHz)[k] = xi.z;
+    if constexpr (Tangential::kHasTorque) {
+      const Vec3 tq = cross(nrm, cf.tangential);
+      const Vec3 t_i = b.col(C::kRi)[k] * tq, t_j = b.col(C::kRj)[k] * tq;
+      b.col(C::kTix)[k] = t_i.x, b.col(C::kTiy)[k] = t_i.y, b.col(C::kTiz)[k] = t_i.z;
+      b.col(C::kTjx)[k] = t_j.x, b.col(C::kTjy)[k] = t_j.y, b.col(C::kTjz)[k] = t_j.z;
+    }
     if constexpr (Measure) {
-      part->wall_force[wall] -= cf.total;
+      b.col(C::kDelta)[k] = delta;
+      b.col(C::kElasticN)[k] = law.normal.elastic_energy(delta);
+      b.col(C::kElasticT)[k] = law.tangential.elastic_energy(xi);
+      b.col(C::kDiss)[k] = lane_diss;
+    }
+  }
+
+  static Vec3 get3(ContactBatch& b, C::Col c, std::size_t k) noexcept {
+    return {b.col(c)[k], b.col(C::Col(c + 1))[k], b.col(C::Col(c + 2))[k]};
+  }
+
+  /// Pass 3, one pair lane: its force and torques onto both grains, its history into the list.
+  template <bool Measure>
+  static void scatter_pair(const Particles& p, NeighbourList& nl, ContactBatch& b, std::size_t k,
+                           std::size_t hi, Vec3* F, Vec3* T, Vec3* BF, Vec3* BT, Partial* part,
+                           std::vector<ContactRecord>* records, double L, double W) noexcept {
+    const std::uint32_t e = b.entry[k];
+    const std::size_t i = b.gi[k];
+    const std::uint32_t j = nl.entries[e].j;
+    const Vec3 f = get3(b, C::kFx, k);
+    const bool own = j < hi;
+    F[i] += f;
+    (own ? F : BF)[j] -= f;
+    if constexpr (Tangential::kHasTorque) {
+      T[i] -= get3(b, C::kTix, k);
+      (own ? T : BT)[j] -= get3(b, C::kTjx, k);
+    }
+    if constexpr (Tangential::kHasHistory) nl.history[e] = get3(b, C::kHx, k);
+    if constexpr (Measure) {
+      ++part->pair_contacts;
+      part->max_overlap = std::max(part->max_overlap, b.col(C::kDelta)[k]);
+      part->elastic += b.col(C::kElasticN)[k];
+      if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
+      part->dissipated += b.col(C::kDiss)[k];
+      if (records) {
+        const PairEntry& en = nl.entries[e];
+        const Vec3 xj{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+        part->records.push_back({std::uint32_t(i), std::int32_t(j), p.x[i], xj, f});
+      }
+    }
+  }
+
+  /// Pass 3, one wall lane.
+  template <bool Measure>
+  static void scatter_wall(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
+                           ContactBatch& b, std::size_t k, Vec3* F, Vec3* T, Partial* part,
+                           std::vector<ContactRecord>* records) noexcept {
+    const std::uint32_t w = b.entry[k];
+    const std::size_t i = b.gi[k];
+    const Vec3 f = get3(b, C::kFx, k);
+    F[i] += f;
+    if constexpr (Tangential::kHasTorque) T[i] -= get3(b, C::kTix, k);
+    if constexpr (Tangential::kHasHistory) history[w][i] = get3(b, C::kHx, k);
+    if constexpr (Measure) {
+      part->wall_force[w] -= f;
       ++part->wall_contacts;
+      const double delta = b.col(C::kDelta)[k];
       part->max_overlap = std::max(part->max_overlap, delta);
-      part->elastic += wall_.normal.elastic_energy(delta);
-      if constexpr (Tangential::kHasHistory)
-        part->elastic += wall_.tangential.elastic_energy(*xi_hist);
+      part->elastic += b.col(C::kElasticN)[k];
+      if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
+      part->dissipated += b.col(C::kDiss)[k];
       if (records)
-        part->records.push_back(
-            {std::uint32_t(i), -1 - wall, p.x[i], p.x[i] - (ri - delta) * nrm, cf.total});
+        part->records.push_back({std::uint32_t(i), -1 - std::int32_t(w), p.x[i],
+                                 p.x[i] - (p.r[i] - delta) * get3(b, C::kDx, k), f});
     }
   }
 

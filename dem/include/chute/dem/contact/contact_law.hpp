@@ -27,8 +27,8 @@ struct ContactLaw {
 
   /// `xi` is the contact's tangential history (unused when Tangential has none); `diss`, when
   /// not null, accumulates dissipated energy (normal dashpot + tangential dashpot + slip).
-  ContactForce evaluate(const Vec3& n, double delta, const Vec3& v_rel, double m_eff, double dt,
-                        Vec3* xi, double* diss) const noexcept {
+  CHUTE_INLINE ContactForce evaluate(const Vec3& n, double delta, const Vec3& v_rel, double m_eff,
+                                     double dt, Vec3* xi, double* diss) const noexcept {
     const double vn = dot(v_rel, n);
     const double fn = normal.force(delta, vn, m_eff);
     ContactForce out;

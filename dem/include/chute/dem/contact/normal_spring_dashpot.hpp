@@ -8,6 +8,8 @@
 // between two steps (+-1.8 % at e = 0.5, dt = t_c/50, without the clamp). The closed form
 // e = exp(-gamma_n t_c/2) then no longer holds exactly; gamma_n is calibrated on simulated
 // impacts (coefficients.cpp) so the measured restitution equals the target either way.
+#include "chute/dem/vec3.hpp"
+
 namespace chute::dem {
 
 struct NormalSpringDashpot {
@@ -16,13 +18,17 @@ struct NormalSpringDashpot {
   bool limit_damping = true;
 
   /// Signed normal force along n (positive pushes the bodies apart).
-  constexpr double force(double delta, double vn, double m_eff) const noexcept {
+  CHUTE_INLINE constexpr double force(double delta, double vn, double m_eff) const noexcept {
     const double f = kn * delta - m_eff * gamma_n * vn;
-    return (limit_damping && f < 0.0) ? 0.0 : f;
+    const bool clamp = limit_damping & (f < 0.0); // no short circuit: no branch in vector loops
+    return clamp ? 0.0 : f;
   }
-  constexpr double elastic_energy(double delta) const noexcept { return 0.5 * kn * delta * delta; }
+  CHUTE_INLINE constexpr double elastic_energy(double delta) const noexcept {
+    return 0.5 * kn * delta * delta;
+  }
   /// Power lost from the relative normal motion and the spring: -(F_n - k_n delta) v_n.
-  constexpr double dissipation_rate(double delta, double vn, double fn) const noexcept {
+  CHUTE_INLINE constexpr double dissipation_rate(double delta, double vn,
+                                                 double fn) const noexcept {
     return -(fn - kn * delta) * vn;
   }
 };

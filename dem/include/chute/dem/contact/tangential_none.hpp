@@ -10,10 +10,11 @@ struct NoTangential {
   static constexpr bool kHasTorque = false;
   static constexpr const char* kName = "none";
 
-  Vec3 force(const Vec3&, const Vec3&, double, double, double, Vec3*, double*) const noexcept {
+  CHUTE_INLINE Vec3 force(const Vec3&, const Vec3&, double, double, double, Vec3*,
+                          double*) const noexcept {
     return {};
   }
-  double elastic_energy(const Vec3&) const noexcept { return 0.0; }
+  CHUTE_INLINE double elastic_energy(const Vec3&) const noexcept { return 0.0; }
 };
 
 } // namespace chute::dem

@@ -1,0 +1,168 @@
+// The force loop evaluates contacts in vector lanes, a block of grains at a time (find, load,
+// evaluate, add). These tests hold it to the plainest loop there is: every list entry and wall
+// in turn, through the same contact law, adding each force as it comes. Same bits required.
+#include <catch2/catch.hpp>
+#include <cstring>
+
+#include "force_loop.hpp" // dem/src: the engine's private force-loop interface
+#include "test_helpers.hpp"
+
+using namespace chute;
+using test::operator+;
+
+namespace {
+
+bool same_bits(const dem::Vec3& a, const dem::Vec3& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+/// The contact-by-contact loop (the engine's loop before it was batched), for one variant.
+template <class Tangential, bool SideWalls>
+void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pair,
+                      const dem::ContactLaw<Tangential>& wall, const dem::Periodicity& box,
+                      const dem::Vec3& g, double dt, std::size_t& pairs, std::size_t& walls) {
+  using dem::Vec3;
+  dem::Particles& p = s.particles;
+  dem::NeighbourList& nl = s.list;
+  const double L = box.length, W = box.width;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.f[i] = p.m[i] * g;
+    p.t[i] = Vec3{};
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double ri = p.r[i];
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+      const dem::PairEntry& en = nl.entries[e];
+      const std::uint32_t j = en.j;
+      const Vec3 d = p.x[i] - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+      const double rsum = ri + p.r[j];
+      if (norm2(d) >= rsum * rsum) {
+        if constexpr (Tangential::kHasHistory) nl.history[e] = Vec3{};
+        continue;
+      }
+      ++pairs;
+      const double dist = std::sqrt(norm2(d));
+      const Vec3 n = (1.0 / dist) * d;
+      Vec3 v_rel = p.v[i] - p.v[j];
+      if constexpr (Tangential::kHasTorque) v_rel = v_rel - cross(ri * p.w[i] + p.r[j] * p.w[j], n);
+      Vec3 xi{};
+      if constexpr (Tangential::kHasHistory) xi = nl.history[e];
+      const dem::ContactForce cf = pair.evaluate(
+          n, rsum - dist, v_rel, p.m[i] * p.m[j] / (p.m[i] + p.m[j]), dt, &xi, nullptr);
+      if constexpr (Tangential::kHasHistory) nl.history[e] = xi;
+      p.f[i] += cf.total;
+      p.f[j] -= cf.total;
+      if constexpr (Tangential::kHasTorque) {
+        const Vec3 tq = cross(n, cf.tangential);
+        p.t[i] -= ri * tq;
+        p.t[j] -= p.r[j] * tq;
+      }
+    }
+    const Vec3 normals[3] = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
+    const double overlaps[3] = {ri - p.x[i].z, ri - p.x[i].y, ri - (W - p.x[i].y)};
+    for (int w = 0; w < (SideWalls ? 3 : 1); ++w) {
+      Vec3& h = s.wall_history[w][i];
+      if (overlaps[w] <= 0.0) {
+        if constexpr (Tangential::kHasHistory) h = Vec3{};
+        continue;
+      }
+      ++walls;
+      Vec3 v_rel = p.v[i];
+      if constexpr (Tangential::kHasTorque) v_rel = v_rel - cross(ri * p.w[i], normals[w]);
+      Vec3 xi{};
+      if constexpr (Tangential::kHasHistory) xi = h;
+      const dem::ContactForce cf =
+          wall.evaluate(normals[w], overlaps[w], v_rel, p.m[i], dt, &xi, nullptr);
+      if constexpr (Tangential::kHasHistory) h = xi;
+      p.f[i] += cf.total;
+      if constexpr (Tangential::kHasTorque) p.t[i] -= ri * cross(normals[w], cf.tangential);
+    }
+  }
+}
+
+struct Outcome {
+  std::size_t compared = 0, different = 0, pairs = 0, walls = 0;
+  dem::StepTally tally;
+};
+
+/// Runs `sets` for `steps`, then evaluates the forces of the state reached with the engine's
+/// loop (unmeasured and measured) and with the reference; counts the vectors whose bits differ.
+template <class Tangential, bool SideWalls>
+Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps) {
+  const dem::Scene scene = test::scene(sets);
+  const dem::DerivedContacts c = dem::derive_contacts(scene);
+  dem::Simulation sim(scene, c, dem::make_initial_packing(scene));
+  sim.run(steps);
+  dem::ContactLaw<Tangential> pair{c.grain.normal(), {}}, wall{c.wall.normal(), {}};
+  if constexpr (Tangential::kHasHistory) {
+    pair.tangential = c.grain.tangential();
+    wall.tangential = c.wall.tangential();
+  }
+  dem::ForceLoopImpl<Tangential, SideWalls> loop(pair, wall, "under test");
+  const dem::Periodicity box = sim.box();
+  const dem::Vec3 g = sim.gravity();
+
+  dem::EngineState engine = sim.save_state(), measured = engine, reference = engine;
+  dem::ThreadWork work;
+  work.prepare(engine.list, engine.particles, box, 1);
+  dem::ForceLoopContext ctx{engine, box, g, c.dt, work};
+  loop.compute(ctx, nullptr, nullptr);
+  Outcome out;
+  dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work};
+  loop.compute(ctx_m, &out.tally, nullptr);
+  reference_forces<Tangential, SideWalls>(reference, pair, wall, box, g, c.dt, out.pairs,
+                                          out.walls);
+
+  const auto count = [&](const std::vector<dem::Vec3>& a, const std::vector<dem::Vec3>& b) {
+    REQUIRE(a.size() == b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      ++out.compared;
+      out.different += !same_bits(a[k], b[k]);
+    }
+  };
+  for (const dem::EngineState* s : {&engine, &measured}) {
+    count(s->particles.f, reference.particles.f);
+    count(s->particles.t, reference.particles.t);
+    count(s->list.history, reference.list.history);
+    for (int w = 0; w < 3; ++w) count(s->wall_history[w], reference.wall_history[w]);
+  }
+  return out;
+}
+
+// A walled chute flowing slowly after the lattice has fallen: a bed of sticking and sliding
+// contacts, springs carried across rebuilds and the seam, grains on the base and both walls.
+const std::vector<std::string> kChute = {
+    "geometry.length=8", "geometry.width=7",      "geometry.holdup=3", "geometry.angle_deg=22",
+    "initial.speed=0.3", "contact.stiffness=2e4", "run.threads=1"};
+
+} // namespace
+
+TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits",
+          "[dem][variants]") {
+  SECTION("friction, side walls") {
+    const Outcome o = compare<dem::TangentialSpringCoulomb, true>(kChute, 12000);
+    INFO("pairs " << o.pairs << ", walls " << o.walls); // 139 and 38 when written
+    CHECK(o.pairs > 70); // the state is a real bed of 320 grains: many contacts ...
+    CHECK(o.walls > 20); // ... on the base and the walls
+    CHECK(o.compared > 1000);
+    CHECK(o.different == 0);
+    CHECK(o.tally.pair_contacts == o.pairs); // the measured pass counts what it evaluates
+    CHECK(o.tally.wall_contacts == o.walls);
+  }
+  SECTION("friction, periodic in y") {
+    const Outcome o = compare<dem::TangentialSpringCoulomb, false>(
+        test::small_box(7, 3, 30) +
+            std::vector<std::string>{"initial.speed=1.5", "contact.stiffness=2e4"},
+        12000);
+    CHECK(o.pairs > 40); // 80 when written
+    CHECK(o.different == 0);
+    CHECK(o.tally.pair_contacts == o.pairs);
+    CHECK(o.tally.wall_contacts == o.walls);
+  }
+  SECTION("frictionless, side walls") {
+    const Outcome o = compare<dem::NoTangential, true>(
+        kChute + std::vector<std::string>{"grain.friction=0", "wall.friction=0"}, 12000);
+    CHECK(o.pairs > 20); // 47 when written
+    CHECK(o.different == 0);
+  }
+}
