@@ -5,7 +5,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -84,6 +83,12 @@ struct ThreadWork {
   std::vector<std::vector<Vec3>> f, t;    ///< per-thread buffers, zero between evaluations
   std::vector<std::uint64_t> cost;        ///< estimated cost per grain (threads > 1)
   std::vector<ContactBatch> pairs, walls; ///< lane buffers, per thread
+  /// Which list entries, and which walls of each grain (bit w), were touching when the forces
+  /// of this state were last evaluated: a history is non-zero only there, so only contacts
+  /// that just ended need their spring reset (a few stores, not one per entry apart).
+  /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
+  /// loaded state resets every spring that is apart.
+  std::vector<std::uint8_t> entry_touching, wall_touching;
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
@@ -101,6 +106,8 @@ struct ThreadWork {
     std::size_t widest = 0; // a block holds at least one grain, whatever its entry count
     for (std::size_t i = 0; i < n; ++i)
       widest = std::max<std::size_t>(widest, nl.offsets[i + 1] - nl.offsets[i]);
+    entry_touching.assign(nl.entries.size(), 1);
+    wall_touching.assign(n, 7);
     pairs.resize(threads);
     walls.resize(threads);
     for (auto& b : pairs) b.reserve(std::max(kBlockEntries, widest));
@@ -110,10 +117,11 @@ struct ThreadWork {
       t.clear();
       return;
     }
-    // Cost in units of a list entry that is not touching (measured on the settled chute bed:
-    // ~5 ns per such entry, ~75 ns per contact): a touching pair or wall costs ~15 entries, the
-    // three wall checks of every grain ~2. Touching is judged at the rebuild positions.
-    constexpr std::uint64_t kContact = 14, kPerGrain = 2;
+    // Cost in units of a list entry that is not touching (measured on the settled chute bed
+    // with perf, one thread: ~3 ns to test an entry, ~19 ns more to load, evaluate and add a
+    // touching one, ~5 ns for the wall tests of a grain): a touching pair or wall costs ~7
+    // entries, a grain ~2. Touching is judged at the rebuild positions.
+    constexpr std::uint64_t kContact = 6, kPerGrain = 4;
     const std::vector<Vec3>& x = nl.x_at_rebuild;
     const bool positions = x.size() == n; // always, once the list has been built
     const bool walls = !box.periodic_y;
@@ -244,13 +252,13 @@ private:
         while (i1 < hi && i1 - i0 < ThreadWork::kBlockGrains &&
                nl.offsets[i1 + 1] - nl.offsets[i0] <= pb.capacity)
           ++i1;
-        const std::size_t n = find_pairs(p, nl, pb, i0, i1, L, W);
+        const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
         load_pairs(p, nl, pb, n, L, W);
-        const std::size_t m = find_walls(p, ctx.state.wall_history, wb, i0, i1, W);
+        const std::size_t m =
+            find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), i0, i1, W);
         evaluate_pairs<Measure>(pb, n, dt);
         evaluate_walls<Measure>(wb, m, dt);
-        for (std::size_t k = 0; k < n; ++k)
-          scatter_pair<Measure>(p, nl, pb, k, hi, F, T, BF, BT, part, records, L, W);
+        scatter_pairs<Measure>(p, nl, pb, n, hi, F, T, BF, BT, part, records, L, W);
         for (std::size_t k = 0; k < m; ++k)
           scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, records);
         i0 = i1;
@@ -295,41 +303,45 @@ private:
   };
   using C = ContactBatch;
 
-  /// All bits zero (-0.0 is not: a reset history is +0, as a fresh one).
-  static bool is_zero(const Vec3& v) noexcept {
-    return (std::bit_cast<std::uint64_t>(v.x) | std::bit_cast<std::uint64_t>(v.y) |
-            std::bit_cast<std::uint64_t>(v.z)) == 0;
-  }
-
   /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
   /// every entry is written, the count advances only for touching ones); the entries found
   /// apart get their history reset. Returns the number of lanes.
   CHUTE_PASS static std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                           std::size_t i0, std::size_t i1, double L,
-                                           double W) noexcept {
+                                           std::uint8_t* was, std::size_t i0, std::size_t i1,
+                                           double L, double W) noexcept {
+    // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
+    // which the compiler would otherwise reload on every entry.
     std::uint32_t* const entry = b.entry.data();
     std::uint32_t* const gi = b.gi.data();
     std::uint32_t* const apart = b.apart.data();
+    const Vec3* const X = p.x.data();
+    const double* const R = p.r.data();
+    const PairEntry* const E = nl.entries.data();
+    const std::uint32_t* const off = nl.offsets.data();
     std::size_t n = 0, na = 0;
     for (std::size_t i = i0; i < i1; ++i) {
-      const Vec3 xi = p.x[i];
-      const double ri = p.r[i];
-      for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
-        const PairEntry& en = nl.entries[e];
+      const Vec3 xi = X[i];
+      const double ri = R[i];
+      const std::uint32_t e1 = off[i + 1];
+      for (std::uint32_t e = off[i]; e < e1; ++e) {
+        const PairEntry en = E[e];
         const std::uint32_t j = en.j;
-        const Vec3 d = xi - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
-        const double rs = ri + p.r[j];
+        const Vec3 d = xi - Vec3{X[j].x + en.sx * L, X[j].y + en.sy * W, X[j].z};
+        const double rs = ri + R[j];
         const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
         entry[n] = e, gi[n] = std::uint32_t(i);
         n += touching;
         if constexpr (Tangential::kHasHistory) {
           apart[na] = e;
-          na += !touching;
+          na += was[e] & !touching;
+          was[e] = touching;
         }
       }
     }
-    if constexpr (Tangential::kHasHistory)
-      for (std::size_t k = 0; k < na; ++k) nl.history[apart[k]] = Vec3{};
+    if constexpr (Tangential::kHasHistory) {
+      Vec3* const H = nl.history.data();
+      for (std::size_t k = 0; k < na; ++k) H[apart[k]] = Vec3{};
+    }
     return n;
   }
 
@@ -345,21 +357,25 @@ private:
     double *const vx = b.col(C::kVx), *const vy = b.col(C::kVy), *const vz = b.col(C::kVz);
     double *const ax = b.col(C::kAx), *const ay = b.col(C::kAy), *const az = b.col(C::kAz);
     double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
+    const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
+    const double *const R = p.r.data(), *const M = p.m.data();
+    const PairEntry* const E = nl.entries.data();
+    const Vec3* const H = nl.history.data();
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = gi[k];
-      const PairEntry& en = nl.entries[entry[k]];
+      const PairEntry en = E[entry[k]];
       const std::uint32_t j = en.j;
-      const Vec3 d = p.x[i] - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+      const Vec3 d = X[i] - Vec3{X[j].x + en.sx * L, X[j].y + en.sy * W, X[j].z};
       dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
-      ri[k] = p.r[i], rj[k] = p.r[j], mi[k] = p.m[i], mj[k] = p.m[j];
-      const Vec3 v = p.v[i] - p.v[j];
+      ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
+      const Vec3 v = V[i] - V[j];
       vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = p.r[i] * p.w[i] + p.r[j] * p.w[j];
+        const Vec3 a = R[i] * Om[i] + R[j] * Om[j];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
-        const Vec3& h = nl.history[entry[k]];
+        const Vec3 h = H[entry[k]];
         hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
       }
     }
@@ -371,26 +387,33 @@ private:
   /// the same law with its own constants.
   CHUTE_PASS static std::size_t find_walls(const Particles& p,
                                            std::array<std::vector<Vec3>, 3>& history,
-                                           ContactBatch& b, std::size_t i0, std::size_t i1,
-                                           double W) noexcept {
+                                           ContactBatch& b, std::uint8_t* was, std::size_t i0,
+                                           std::size_t i1, double W) noexcept {
     std::uint32_t* const wall = b.entry.data();
     std::uint32_t* const gi = b.gi.data();
     double* const delta = b.col(C::kRsum);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
+    const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
+    const double *const R = p.r.data(), *const M = p.m.data();
+    // The overlap ri - (c0 + c1 coordinate): ri - z, ri - y and ri - (W - y), each exactly.
+    const auto overlap = [&](int w, std::size_t i) {
+      const double coord = w == kBase ? X[i].z : X[i].y;
+      const double c0 = w == kWallHigh ? W : 0.0, c1 = w == kWallHigh ? -1.0 : 1.0;
+      return R[i] - (c0 + c1 * coord);
+    };
     std::size_t m = 0;
     constexpr int kWalls = SideWalls ? 3 : 1;
     for (int w = 0; w < kWalls; ++w) {
       [[maybe_unused]] Vec3* const h = history[w].data();
+      [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
       for (std::size_t i = i0; i < i1; ++i) {
-        const double ri = p.r[i];
-        const double dl = w == kBase      ? ri - p.x[i].z
-                          : w == kWallLow ? ri - p.x[i].y
-                                          : ri - (W - p.x[i].y);
-        const bool touching = !(dl <= 0.0); // NaN counts, as for pairs
+        const bool touching = !(overlap(w, i) <= 0.0); // NaN counts, as for pairs
         wall[m] = std::uint32_t(w), gi[m] = std::uint32_t(i);
         m += touching;
-        if constexpr (Tangential::kHasHistory) // a contact that ended: rare, well predicted
-          if (!touching && !is_zero(h[i])) h[i] = Vec3{};
+        if constexpr (Tangential::kHasHistory) {
+          if ((was[i] & bit) && !touching) h[i] = Vec3{}; // a contact that ended: rare
+          was[i] = std::uint8_t((was[i] & ~bit) | (touching ? bit : 0u));
+        }
       }
     }
     double *const ri = b.col(C::kRi), *const mi = b.col(C::kMi);
@@ -399,21 +422,18 @@ private:
     double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
     for (std::size_t k = 0; k < m; ++k) {
       const std::size_t i = gi[k];
-      const std::uint32_t w = wall[k];
-      // The same operations as the test above, so the same bits.
-      delta[k] = w == kBase      ? p.r[i] - p.x[i].z
-                 : w == kWallLow ? p.r[i] - p.x[i].y
-                                 : p.r[i] - (W - p.x[i].y);
+      const int w = int(wall[k]);
+      delta[k] = overlap(w, i);
       nx[k] = 0.0, ny[k] = w == kWallLow ? 1.0 : w == kWallHigh ? -1.0 : 0.0;
       nz[k] = w == kBase ? 1.0 : 0.0;
-      ri[k] = p.r[i], mi[k] = p.m[i];
-      vx[k] = p.v[i].x, vy[k] = p.v[i].y, vz[k] = p.v[i].z;
+      ri[k] = R[i], mi[k] = M[i];
+      vx[k] = V[i].x, vy[k] = V[i].y, vz[k] = V[i].z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = p.r[i] * p.w[i];
+        const Vec3 a = R[i] * Om[i];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
-        const Vec3& h = history[w][i];
+        const Vec3 h = history[w][i];
         hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
       }
     }
@@ -484,33 +504,45 @@ private:
     return {b.col(c)[k], b.col(C::Col(c + 1))[k], b.col(C::Col(c + 2))[k]};
   }
 
-  /// Pass 3, one pair lane: its force and torques onto both grains, its history into the list.
+  /// Pass 3 for the pair lanes: forces and torques onto both grains, springs into the list.
   template <bool Measure>
-  static void scatter_pair(const Particles& p, NeighbourList& nl, ContactBatch& b, std::size_t k,
-                           std::size_t hi, Vec3* F, Vec3* T, Vec3* BF, Vec3* BT, Partial* part,
-                           std::vector<ContactRecord>* records, double L, double W) noexcept {
-    const std::uint32_t e = b.entry[k];
-    const std::size_t i = b.gi[k];
-    const std::uint32_t j = nl.entries[e].j;
-    const Vec3 f = get3(b, C::kFx, k);
-    const bool own = j < hi;
-    F[i] += f;
-    (own ? F : BF)[j] -= f;
-    if constexpr (Tangential::kHasTorque) {
-      T[i] -= get3(b, C::kTix, k);
-      (own ? T : BT)[j] -= get3(b, C::kTjx, k);
-    }
-    if constexpr (Tangential::kHasHistory) nl.history[e] = get3(b, C::kHx, k);
-    if constexpr (Measure) {
-      ++part->pair_contacts;
-      part->max_overlap = std::max(part->max_overlap, b.col(C::kDelta)[k]);
-      part->elastic += b.col(C::kElasticN)[k];
-      if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
-      part->dissipated += b.col(C::kDiss)[k];
-      if (records) {
-        const PairEntry& en = nl.entries[e];
-        const Vec3 xj{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
-        part->records.push_back({std::uint32_t(i), std::int32_t(j), p.x[i], xj, f});
+  CHUTE_PASS static void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
+                                       std::size_t n, std::size_t hi, Vec3* F, Vec3* T, Vec3* BF,
+                                       Vec3* BT, Partial* part, std::vector<ContactRecord>* records,
+                                       double L, double W) noexcept {
+    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data();
+    const PairEntry* const E = nl.entries.data();
+    Vec3* const H = nl.history.data();
+    const double *const fx = b.col(C::kFx), *const fy = b.col(C::kFy), *const fz = b.col(C::kFz);
+    const double *const tix = b.col(C::kTix), *const tiy = b.col(C::kTiy),
+                        *const tiz = b.col(C::kTiz);
+    const double *const tjx = b.col(C::kTjx), *const tjy = b.col(C::kTjy),
+                        *const tjz = b.col(C::kTjz);
+    const double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t e = entry[k];
+      const std::size_t i = gi[k];
+      const std::uint32_t j = E[e].j;
+      const Vec3 f{fx[k], fy[k], fz[k]};
+      const bool own = j < hi;
+      F[i] += f;
+      (own ? F : BF)[j] -= f;
+      if constexpr (Tangential::kHasTorque) {
+        T[i] -= Vec3{tix[k], tiy[k], tiz[k]};
+        (own ? T : BT)[j] -= Vec3{tjx[k], tjy[k], tjz[k]};
+      }
+      if constexpr (Tangential::kHasHistory) H[e] = Vec3{hx[k], hy[k], hz[k]};
+      if constexpr (Measure) {
+        ++part->pair_contacts;
+        part->max_overlap = std::max(part->max_overlap, b.col(C::kDelta)[k]);
+        part->elastic += b.col(C::kElasticN)[k];
+        if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
+        part->dissipated += b.col(C::kDiss)[k];
+        if (records) {
+          const PairEntry& en = E[e];
+          const Vec3 xj{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
+          part->records.push_back({std::uint32_t(i), std::int32_t(j), p.x[i], xj, f});
+        }
       }
     }
   }

@@ -81,14 +81,38 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
 }
 
 struct Outcome {
-  std::size_t compared = 0, different = 0, pairs = 0, walls = 0;
+  std::size_t compared = 0, different = 0, pairs = 0, walls = 0, rebuilds = 0;
   dem::StepTally tally;
 };
 
-/// Runs `sets` for `steps`, then evaluates the forces of the state reached with the engine's
-/// loop (unmeasured and measured) and with the reference; counts the vectors whose bits differ.
+/// Velocity Verlet as the engine steps (half kick, drift, list check, forces, half kick).
+template <bool Rotation, class Forces>
+void verlet_step(dem::EngineState& s, const dem::Periodicity& box, double skin, double dt,
+                 Forces&& forces, std::size_t& rebuilds) {
+  dem::Particles& p = s.particles;
+  const double h = 0.5 * dt;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.v[i] += (h * p.inv_m[i]) * p.f[i];
+    p.x[i] += dt * p.v[i];
+    if constexpr (Rotation) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  }
+  if (s.list.needs_rebuild(p)) {
+    s.list.rebuild(p, box, skin, true);
+    ++rebuilds;
+  }
+  forces(s, s.list.rebuild_count);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.v[i] += (h * p.inv_m[i]) * p.f[i];
+    if constexpr (Rotation) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  }
+}
+
+/// Runs `sets` for `steps`; from the state reached, evaluates the forces once with the engine's
+/// loop (unmeasured and measured) and with the reference, then steps both on for `more` steps
+/// (contacts end and begin: the reset of ended springs is exercised); counts the vectors whose
+/// bits differ (forces, torques, springs; positions, velocities and spins after stepping).
 template <class Tangential, bool SideWalls>
-Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps) {
+Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::uint64_t more) {
   const dem::Scene scene = test::scene(sets);
   const dem::DerivedContacts c = dem::derive_contacts(scene);
   dem::Simulation sim(scene, c, dem::make_initial_packing(scene));
@@ -104,11 +128,21 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps) {
 
   dem::EngineState engine = sim.save_state(), measured = engine, reference = engine;
   dem::ThreadWork work;
-  work.prepare(engine.list, engine.particles, box, 1);
-  dem::ForceLoopContext ctx{engine, box, g, c.dt, work};
-  loop.compute(ctx, nullptr, nullptr);
+  std::uint64_t prepared_for = ~0ull;
+  const auto engine_forces = [&](dem::EngineState& s, std::uint64_t list) {
+    if (list != prepared_for) work.prepare(s.list, s.particles, box, 1), prepared_for = list;
+    dem::ForceLoopContext ctx{s, box, g, c.dt, work};
+    loop.compute(ctx, nullptr, nullptr);
+  };
   Outcome out;
-  dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work};
+  const auto reference_step = [&](dem::EngineState& s, std::uint64_t) {
+    std::size_t pairs = 0, walls = 0;
+    reference_forces<Tangential, SideWalls>(s, pair, wall, box, g, c.dt, pairs, walls);
+  };
+  engine_forces(engine, engine.list.rebuild_count);
+  dem::ThreadWork work_m; // it remembers which contacts were touching: one per state
+  work_m.prepare(measured.list, measured.particles, box, 1);
+  dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work_m};
   loop.compute(ctx_m, &out.tally, nullptr);
   reference_forces<Tangential, SideWalls>(reference, pair, wall, box, g, c.dt, out.pairs,
                                           out.walls);
@@ -120,12 +154,26 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps) {
       out.different += !same_bits(a[k], b[k]);
     }
   };
-  for (const dem::EngineState* s : {&engine, &measured}) {
-    count(s->particles.f, reference.particles.f);
-    count(s->particles.t, reference.particles.t);
-    count(s->list.history, reference.list.history);
-    for (int w = 0; w < 3; ++w) count(s->wall_history[w], reference.wall_history[w]);
+  const auto count_state = [&](const dem::EngineState& a, const dem::EngineState& b) {
+    count(a.particles.f, b.particles.f);
+    count(a.particles.t, b.particles.t);
+    count(a.list.history, b.list.history);
+    for (int w = 0; w < 3; ++w) count(a.wall_history[w], b.wall_history[w]);
+  };
+  count_state(engine, reference);
+  count_state(measured, reference);
+
+  std::size_t rebuilds_ref = 0;
+  for (std::uint64_t k = 0; k < more; ++k) {
+    verlet_step<Tangential::kHasTorque>(engine, box, scene.skin, c.dt, engine_forces, out.rebuilds);
+    verlet_step<Tangential::kHasTorque>(reference, box, scene.skin, c.dt, reference_step,
+                                        rebuilds_ref);
   }
+  CHECK(out.rebuilds == rebuilds_ref);
+  count_state(engine, reference);
+  count(engine.particles.x, reference.particles.x);
+  count(engine.particles.v, reference.particles.v);
+  count(engine.particles.w, reference.particles.w);
   return out;
 }
 
@@ -140,11 +188,12 @@ const std::vector<std::string> kChute = {
 TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits",
           "[dem][variants]") {
   SECTION("friction, side walls") {
-    const Outcome o = compare<dem::TangentialSpringCoulomb, true>(kChute, 12000);
+    const Outcome o = compare<dem::TangentialSpringCoulomb, true>(kChute, 12000, 1500);
     INFO("pairs " << o.pairs << ", walls " << o.walls); // 139 and 38 when written
     CHECK(o.pairs > 70); // the state is a real bed of 320 grains: many contacts ...
     CHECK(o.walls > 20); // ... on the base and the walls
     CHECK(o.compared > 1000);
+    CHECK(o.rebuilds > 0); // the stepping crossed list rebuilds
     CHECK(o.different == 0);
     CHECK(o.tally.pair_contacts == o.pairs); // the measured pass counts what it evaluates
     CHECK(o.tally.wall_contacts == o.walls);
@@ -153,7 +202,7 @@ TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits"
     const Outcome o = compare<dem::TangentialSpringCoulomb, false>(
         test::small_box(7, 3, 30) +
             std::vector<std::string>{"initial.speed=1.5", "contact.stiffness=2e4"},
-        12000);
+        12000, 1500);
     CHECK(o.pairs > 40); // 80 when written
     CHECK(o.different == 0);
     CHECK(o.tally.pair_contacts == o.pairs);
@@ -161,7 +210,7 @@ TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits"
   }
   SECTION("frictionless, side walls") {
     const Outcome o = compare<dem::NoTangential, true>(
-        kChute + std::vector<std::string>{"grain.friction=0", "wall.friction=0"}, 12000);
+        kChute + std::vector<std::string>{"grain.friction=0", "wall.friction=0"}, 12000, 1500);
     CHECK(o.pairs > 20); // 47 when written
     CHECK(o.different == 0);
   }
