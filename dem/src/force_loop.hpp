@@ -92,6 +92,8 @@ struct ThreadWork {
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
+  /// Estimated costs, in list entries, of a touching pair or wall and of a grain (prepare()).
+  static constexpr std::uint64_t kContactCost = 8, kGrainCost = 1;
 
   /// Cuts the ranges for the list as it is now (call after every rebuild or state load). The
   /// weights come from the positions at the rebuild, which a checkpoint holds, so a resumed run
@@ -117,11 +119,12 @@ struct ThreadWork {
       t.clear();
       return;
     }
-    // Cost in units of a list entry that is not touching (measured on the settled chute bed
-    // with perf, one thread: ~3 ns to test an entry, ~19 ns more to load, evaluate and add a
-    // touching one, ~5 ns for the wall tests of a grain): a touching pair or wall costs ~7
-    // entries, a grain ~2. Touching is judged at the rebuild positions.
-    constexpr std::uint64_t kContact = 6, kPerGrain = 4;
+    // Cost in units of a list entry that is not touching (measured on the chute bed with perf,
+    // one thread: ~3.3 ns to test an entry, ~26 ns more to load, evaluate and add a touching
+    // pair or wall, ~4 ns for the wall tests of a grain): a contact costs ~8 entries, a grain
+    // ~1. With 2 threads these weights balance the ranges to 5 % (6 and 4 left 30 %: 1.5x
+    // instead of 2x). Touching is judged at the rebuild positions.
+    constexpr std::uint64_t kContact = kContactCost, kPerGrain = kGrainCost;
     const std::vector<Vec3>& x = nl.x_at_rebuild;
     const bool positions = x.size() == n; // always, once the list has been built
     const bool walls = !box.periodic_y;

@@ -63,6 +63,14 @@ bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcep
   return moved != 0;
 }
 
+bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const noexcept {
+  // needs_rebuild() shifts by c = (lo + hi)/2, so |d_x - c| <= (hi - lo)/2 for every grain and
+  // |d - c e_x|^2 <= ((hi - lo)/2)^2 + yz2. The margin 1e-9 covers the rounding of both
+  // computations (relative 1e-16 each), so "surely" holds in floating point too.
+  const double half = 0.5 * (hi - lo);
+  return half * half + yz2 <= (1.0 - 1e-9) * 0.25 * skin * skin;
+}
+
 void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, bool keep_history,
                             int threads) {
   threads = std::max(1, threads);

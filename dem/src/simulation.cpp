@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "chute/common/error.hpp"
@@ -54,12 +55,23 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const int nt = threads_;
   // Velocity Verlet: half kick, drift, forces at the new positions, half kick. Grain by grain,
   // so splitting the loops among threads changes no bit.
+  // The drift also gathers the displacement bounds since the last rebuild (min/max are exact
+  // in any order), which settle most steps' rebuild check without its two passes.
+  const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
+  const bool bounds = x0.size() == p.size();
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
 #pragma omp parallel num_threads(nt) if (nt > 1)
   {
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(static) nowait reduction(min : lo) reduction(max : hi, yz2)
     for (long i = 0; i < n; ++i) {
       p.v[i] += (h * p.inv_m[i]) * p.f[i];
       p.x[i] += dt * p.v[i];
+      if (bounds) {
+        const Vec3 d = p.x[i] - x0[i];
+        lo = std::min(lo, d.x);
+        hi = std::max(hi, d.x);
+        yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
+      }
     }
     if (rotation_) {
 #pragma omp for schedule(static) nowait
@@ -67,7 +79,8 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
     }
   }
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
-  if (forced || (forced_rebuild_ == 0 && state_.list.needs_rebuild(p, nt)))
+  const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
+  if (forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt)))
     state_.list.rebuild(p, box_, scene_.skin, loop_->has_history(), nt);
   compute_forces(tally, records);
 #pragma omp parallel num_threads(nt) if (nt > 1)

@@ -93,7 +93,8 @@ TEST_CASE("the grains are cut into contiguous ranges of about equal work", "[dem
   CHECK(w.begin[1] < n / 2);
   double total = 0;
   for (auto c : w.cost) total += c;
-  CHECK(total > nl.offsets[n] + 2.0 * n + 14.0 * 10); // more than 10 contacts were counted
+  CHECK(total > nl.offsets[n] + double(dem::ThreadWork::kGrainCost) * n +
+                    double(dem::ThreadWork::kContactCost) * 10); // more than 10 contacts counted
 }
 
 TEST_CASE("a thread count repeats itself bit for bit; other counts agree to round-off",

@@ -39,6 +39,11 @@ public:
                int threads = 1);
   /// True when some grain moved more than skin/2 since the last rebuild.
   bool needs_rebuild(const Particles& p, int threads = 1) const noexcept;
+  /// True when displacements since the last rebuild with streamwise components in [lo, hi] and
+  /// transverse squares d_y^2 + d_z^2 <= yz2 cannot make needs_rebuild() true: a sufficient
+  /// test from bounds gathered during the drift. When it fails, needs_rebuild() decides, so the
+  /// rebuild steps are exactly those of needs_rebuild() alone.
+  bool surely_within_skin(double lo, double hi, double yz2) const noexcept;
 
   std::vector<std::uint32_t> offsets; ///< entries of grain i: [offsets[i], offsets[i+1])
   std::vector<PairEntry> entries;
