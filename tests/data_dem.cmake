@@ -1,8 +1,8 @@
 # The committed DEM dataset (data/dem/, issue 4) through calibration and the fit-and-compare
-# suite (issues 6, 7). Three of its four runs are not steady yet (data/dem/README.md): they enter
-# as quasi-steady data, flagged, with --include-unsteady.
+# suite (issues 6, 7). All five runs are steady (data/dem/README.md); the H = 6 run is last.
 set(_dem_runs ${CMAKE_SOURCE_DIR}/data/dem/H4_theta20.h5 ${CMAKE_SOURCE_DIR}/data/dem/H4_theta25.h5
-    ${CMAKE_SOURCE_DIR}/data/dem/H4_theta30.h5 ${CMAKE_SOURCE_DIR}/data/dem/H4_theta40.h5)
+    ${CMAKE_SOURCE_DIR}/data/dem/H4_theta30.h5 ${CMAKE_SOURCE_DIR}/data/dem/H4_theta40.h5
+    ${CMAKE_SOURCE_DIR}/data/dem/H6_theta20.h5)
 add_test(NAME "data: calibrate the closures on the committed DEM runs"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/data_dem.sh $<TARGET_FILE:chute>
                  ${CMAKE_CURRENT_BINARY_DIR}/data_dem ${_dem_runs})

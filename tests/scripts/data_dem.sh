@@ -8,12 +8,15 @@ log=$("$chute" calibrate closures "$@" --include-unsteady --allow-partial -o "$o
 rc=$?
 echo "$log"
 [ $rc -eq 0 ] || { echo "FAIL: calibrate closures exit $rc"; fail=1; }
-# Strict mode uses only the steady runs (all four now): enough for mu(Fr); the scaling is noted as not
-# identifiable (one holdup) and not fitted, which strict mode accepts.
-"$chute" calibrate closures "$@" -o "$out/strict.toml" >/dev/null 2>&1
-[ $? -eq 0 ] || { echo "FAIL: strict calibration on the four steady runs should fit (exit 0)"; fail=1; }
-for f in "$out/calib.toml" "$out/strict.toml"; do
-/usr/bin/python3 - "$f" <<'PY' || fail=1
+# Strict mode refuses to write a calibration with an unusable fit: with the H = 6 run the scaling
+# V_L = H^alpha (A + B sin theta) is now attempted (two holdups) but alpha comes out with a
+# standard error above 100 % (H = 6 has one angle, and A + B sin theta does not follow the four
+# H = 4 angles), so strict mode fails and says which fit.
+strict=$("$chute" calibrate closures "$@" -o "$out/strict.toml" 2>&1)
+[ $? -eq 1 ] || { echo "FAIL: strict calibration should refuse the unidentifiable scaling (exit 1)"; fail=1; }
+echo "$strict" | grep -q "fits not usable: scaling" ||
+  { echo "FAIL: strict mode should name the scaling fit"; fail=1; }
+/usr/bin/python3 - "$out/calib.toml" <<'PY' || fail=1
 import sys, tomllib
 c = tomllib.load(open(sys.argv[1], "rb"))
 f = c["friction"]
@@ -21,13 +24,12 @@ print(sys.argv[1], "mu_min", f["mu_min"], "+-", f["mu_min_stderr"], "fr0", f["fr
 # Our runs against the paper's constants (0.22, 5.46): within 3 sigma, as README reports.
 assert abs(f["mu_min"] - 0.22) < 3 * f["mu_min_stderr"], f
 assert abs(f["fr0"] - 5.46) < 3 * f["fr0_stderr"], f
-assert "scaling" not in c, "one holdup cannot identify alpha; the scaling table must be absent"
+assert "scaling" not in c, "alpha is not identifiable: the scaling table must be left out"
 PY
-done
 echo "$log" | grep -q "not identifiable" || { echo "FAIL: scaling not reported as not identifiable"; fail=1; }
-# The 20 deg run agrees with the model at the default tolerance (25 %) in V_L, V_b, mu_b and the
-# transverse profile v_x(y) ...
-"$chute" compare --calib "$out/calib.toml" "$1" || { echo "FAIL: compare 20 deg"; fail=1; }
+# The 20 deg runs (H = 4 and 6) agree with the model at the default tolerance (25 %) in V_L, V_b,
+# mu_b and the transverse profile v_x(y) ...
+"$chute" compare --calib "$out/calib.toml" "$1" "$5" || { echo "FAIL: compare 20 deg"; fail=1; }
 # ... at 25, 30 and 40 deg V_L, V_b and mu_b agree but v_x(y) does not: 25 deg just outside
 # (26 %), 30 deg (supported core) far off, and at 40 deg the transverse model has no steady state.
 "$chute" compare --calib "$out/calib.toml" "$2" "$3" "$4" >"$out/compare_fast.txt" 2>&1
