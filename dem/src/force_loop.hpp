@@ -16,45 +16,22 @@ namespace chute::dem {
 
 /// One thread's lane buffers: the touching contacts of a block of grains as a structure of
 /// arrays, so the contact law runs over them in one loop the compiler vectorises (the law is
-/// branch-free). Columns of `capacity` doubles each, in one allocation.
+/// branch-free). Columns of `capacity` lanes each, `stride` apart, in one allocation.
 struct ContactBatch {
+  // clang-format off
   enum Col : std::size_t {
-    kDx,
-    kDy,
-    kDz,
-    kRsum,
-    kRi,
-    kRj,
-    kMi,
-    kMj, // geometry (kRsum: a wall's overlap), bodies
-    kVx,
-    kVy,
-    kVz,
-    kAx,
-    kAy,
-    kAz, // v_i - v_j and R_i w_i + R_j w_j
-    kHx,
-    kHy,
-    kHz, // tangential history, in and out
-    kFx,
-    kFy,
-    kFz,
-    kTix,
-    kTiy,
-    kTiz,
-    kTjx,
-    kTjy,
-    kTjz, // force on i, torques on i and j
-    kDelta,
-    kElasticN,
-    kElasticT,
-    kDiss, // for measured steps only
+    kDx, kDy, kDz, kOverlap, kRi, kRj, kMi, kMj, // d_ij (a wall's normal), a wall's overlap, bodies
+    kVx, kVy, kVz, kAx, kAy, kAz,                // v_i - v_j and R_i w_i + R_j w_j
+    kHx, kHy, kHz,                               // tangential history, in and out
+    kFx, kFy, kFz, kTix, kTiy, kTiz, kTjx, kTjy, kTjz, // force on i, torques on i and j
+    kDelta, kElasticN, kElasticT, kDiss,         // for measured steps only
     kColumns
   };
+  // clang-format on
   std::size_t capacity = 0, stride = 0;
   std::vector<double> data;
   std::vector<std::uint32_t> entry, gi; ///< list entry (or wall) and grain i of each lane
-  std::vector<std::uint32_t> apart;     ///< entries (walls) found apart: history to zero
+  std::vector<std::uint32_t> apart;     ///< list entries whose contact just ended
 
   void reserve(std::size_t cap) {
     if (cap <= capacity) return;
@@ -386,7 +363,7 @@ private:
 
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
-  /// columns and the overlap in kRsum. A wall is a body of infinite radius and mass at rest:
+  /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
   /// the same law with its own constants.
   CHUTE_PASS static std::size_t find_walls(const Particles& p,
                                            std::array<std::vector<Vec3>, 3>& history,
@@ -394,7 +371,7 @@ private:
                                            std::size_t i1, double W) noexcept {
     std::uint32_t* const wall = b.entry.data();
     std::uint32_t* const gi = b.gi.data();
-    double* const delta = b.col(C::kRsum);
+    double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
@@ -466,7 +443,7 @@ private:
   template <bool Measure>
   CHUTE_LAW_PASS void evaluate_walls(ContactBatch& b, std::size_t m, double dt) const noexcept {
     const double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
-    const double *const delta = b.col(C::kRsum), *const mi = b.col(C::kMi);
+    const double *const delta = b.col(C::kOverlap), *const mi = b.col(C::kMi);
 #pragma GCC ivdep
     for (std::size_t k = 0; k < m; ++k)
       lane<Measure>(wall_, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k], mi[k], dt);
