@@ -99,25 +99,23 @@ struct ThreadWork {
     // Cost in units of a list entry that is not touching (measured on the chute bed with perf,
     // one thread: ~3.3 ns to test an entry, ~26 ns more to load, evaluate and add a touching
     // pair or wall, ~4 ns for the wall tests of a grain): a contact costs ~8 entries, a grain
-    // ~1. With 2 threads these weights balance the ranges to 5 % (6 and 4 left 30 %: 1.5x
-    // instead of 2x). Touching is judged at the rebuild positions.
-    constexpr std::uint64_t kContact = kContactCost, kPerGrain = kGrainCost;
+    // ~1 (kContactCost, kGrainCost). Touching is judged at the rebuild positions.
     const std::vector<Vec3>& x = nl.x_at_rebuild;
     const bool positions = x.size() == n; // always, once the list has been built
     const bool walls = !box.periodic_y;
     cost.assign(n, 0);
     std::uint64_t total = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      std::uint64_t c = kPerGrain + (nl.offsets[i + 1] - nl.offsets[i]);
+      std::uint64_t c = kGrainCost + (nl.offsets[i + 1] - nl.offsets[i]);
       for (std::uint32_t e = nl.offsets[i]; positions && e < nl.offsets[i + 1]; ++e) {
         const PairEntry& en = nl.entries[e];
         const Vec3 d{x[i].x - x[en.j].x - en.sx * box.length,
                      x[i].y - x[en.j].y - en.sy * box.width, x[i].z - x[en.j].z};
         const double rs = p.r[i] + p.r[en.j];
-        c += kContact * (norm2(d) < rs * rs);
+        c += kContactCost * (norm2(d) < rs * rs);
       }
       if (positions)
-        c += kContact *
+        c += kContactCost *
              ((x[i].z < p.r[i]) + (walls && (x[i].y < p.r[i] || box.width - x[i].y < p.r[i])));
       cost[i] = c;
       total += c;
@@ -218,10 +216,10 @@ private:
         T[i] = Vec3{};
       }
 
-      // Blocks of grains, each in three passes: find the touching list entries and walls (no
-      // branch on the outcome: a mispredicted branch per entry cost more than the contact law)
-      // and gather them into lanes; evaluate the law over all lanes at once; add the forces in
-      // list order, then the walls grain by grain. A grain's force receives its partners' terms
+      // Blocks of grains, each in four passes: find the touching list entries and walls (no
+      // branch on the outcome: a mispredicted branch per entry cost more than the contact law);
+      // load them into lanes; evaluate the law over all lanes at once; add the forces in list
+      // order, then the walls. A grain's force receives its partners' terms
       // (from grains before it), then its own pairs', then its walls', exactly the order of a
       // contact-by-contact loop; the law's arithmetic is the same per lane; so the result is
       // that loop's, bit for bit.
@@ -283,9 +281,15 @@ private:
   };
   using C = ContactBatch;
 
+  /// The image of j that entry `en` interacts through. One function for the filter, the lanes
+  /// and the contact records: the lanes' geometry must have the filter's bits.
+  static Vec3 image(const Vec3& xj, const PairEntry& en, double L, double W) noexcept {
+    return {xj.x + en.sx * L, xj.y + en.sy * W, xj.z};
+  }
+
   /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
-  /// every entry is written, the count advances only for touching ones); the entries found
-  /// apart get their history reset. Returns the number of lanes.
+  /// every entry is written, the count advances only for touching ones); the entries whose
+  /// contact just ended get their spring reset. Returns the number of lanes.
   CHUTE_PASS static std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
                                            std::uint8_t* was, std::size_t i0, std::size_t i1,
                                            double L, double W) noexcept {
@@ -306,7 +310,7 @@ private:
       for (std::uint32_t e = off[i]; e < e1; ++e) {
         const PairEntry en = E[e];
         const std::uint32_t j = en.j;
-        const Vec3 d = xi - Vec3{X[j].x + en.sx * L, X[j].y + en.sy * W, X[j].z};
+        const Vec3 d = xi - image(X[j], en, L, W);
         const double rs = ri + R[j];
         const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
         entry[n] = e, gi[n] = std::uint32_t(i);
@@ -325,8 +329,8 @@ private:
     return n;
   }
 
-  /// Pass 1b: geometry and the bodies' data of the n touching lanes. The geometry repeats the
-  /// filter's operations, so it has the same bits.
+  /// Pass 1b: geometry and the bodies' data of the n touching lanes (the geometry computed as
+  /// in the filter, so with the same bits).
   CHUTE_PASS static void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
                                     std::size_t n, double L, double W) noexcept {
     const std::uint32_t* const entry = b.entry.data();
@@ -345,7 +349,7 @@ private:
       const std::size_t i = gi[k];
       const PairEntry en = E[entry[k]];
       const std::uint32_t j = en.j;
-      const Vec3 d = X[i] - Vec3{X[j].x + en.sx * L, X[j].y + en.sy * W, X[j].z};
+      const Vec3 d = X[i] - image(X[j], en, L, W);
       dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
       ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
       const Vec3 v = V[i] - V[j];
@@ -484,6 +488,14 @@ private:
     return {b.col(c)[k], b.col(C::Col(c + 1))[k], b.col(C::Col(c + 2))[k]};
   }
 
+  /// What a measured step sums over the lanes, pairs and walls alike, in lane order.
+  static void add_measured(Partial* part, ContactBatch& b, std::size_t k) noexcept {
+    part->max_overlap = std::max(part->max_overlap, b.col(C::kDelta)[k]);
+    part->elastic += b.col(C::kElasticN)[k];
+    if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
+    part->dissipated += b.col(C::kDiss)[k];
+  }
+
   /// Pass 3 for the pair lanes: forces and torques onto both grains, springs into the list.
   template <bool Measure>
   CHUTE_PASS static void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
@@ -514,14 +526,10 @@ private:
       if constexpr (Tangential::kHasHistory) H[e] = Vec3{hx[k], hy[k], hz[k]};
       if constexpr (Measure) {
         ++part->pair_contacts;
-        part->max_overlap = std::max(part->max_overlap, b.col(C::kDelta)[k]);
-        part->elastic += b.col(C::kElasticN)[k];
-        if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
-        part->dissipated += b.col(C::kDiss)[k];
+        add_measured(part, b, k);
         if (records) {
-          const PairEntry& en = E[e];
-          const Vec3 xj{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
-          part->records.push_back({std::uint32_t(i), std::int32_t(j), p.x[i], xj, f});
+          part->records.push_back(
+              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], E[e], L, W), f});
         }
       }
     }
@@ -541,11 +549,8 @@ private:
     if constexpr (Measure) {
       part->wall_force[w] -= f;
       ++part->wall_contacts;
+      add_measured(part, b, k);
       const double delta = b.col(C::kDelta)[k];
-      part->max_overlap = std::max(part->max_overlap, delta);
-      part->elastic += b.col(C::kElasticN)[k];
-      if constexpr (Tangential::kHasHistory) part->elastic += b.col(C::kElasticT)[k];
-      part->dissipated += b.col(C::kDiss)[k];
       if (records)
         part->records.push_back({std::uint32_t(i), -1 - std::int32_t(w), p.x[i],
                                  p.x[i] - (p.r[i] - delta) * get3(b, C::kDx, k), f});
