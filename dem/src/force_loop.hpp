@@ -30,8 +30,8 @@ struct ContactBatch {
   // clang-format on
   std::size_t capacity = 0, stride = 0;
   std::vector<double> data;
-  std::vector<std::uint32_t> entry, gi; ///< list entry (or wall) and grain i of each lane
-  std::vector<std::uint32_t> apart;     ///< list entries whose contact just ended
+  std::vector<std::uint32_t> entry, gi, gj; ///< list entry (or wall), grains i and j of a lane
+  std::vector<std::uint32_t> apart;         ///< list entries whose contact just ended
 
   void reserve(std::size_t cap) {
     if (cap <= capacity) return;
@@ -42,6 +42,7 @@ struct ContactBatch {
     data.assign(kColumns * stride, 0.0);
     entry.assign(cap, 0);
     gi.assign(cap, 0);
+    gj.assign(cap, 0);
     apart.assign(cap, 0);
   }
   double* col(Col c) noexcept { return data.data() + c * stride; }
@@ -230,10 +231,12 @@ private:
         while (i1 < hi && i1 - i0 < ThreadWork::kBlockGrains &&
                nl.offsets[i1 + 1] - nl.offsets[i0] <= pb.capacity)
           ++i1;
-        const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
-        load_pairs(p, nl, pb, n, L, W);
+        unsigned near = 0; // walls some grain of the block touches or touched (bit w)
+        const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(),
+                                         work.wall_touching.data(), near, i0, i1, L, W);
+        load_pairs(p, nl, pb, n);
         const std::size_t m =
-            find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), i0, i1, W);
+            find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
         evaluate_pairs<Measure>(pb, n, dt);
         evaluate_walls<Measure>(wb, m, dt);
         scatter_pairs<Measure>(p, nl, pb, n, hi, F, T, BF, BT, part, records, L, W);
@@ -287,25 +290,43 @@ private:
     return {xj.x + en.sx * L, xj.y + en.sy * W, xj.z};
   }
 
+  /// How far grain (x, r) reaches into wall w (> 0: touching): r - z, r - y and r - (W - y),
+  /// each exactly. One function for the screen in pass 1 and the wall lanes.
+  CHUTE_INLINE static double wall_overlap(int w, const Vec3& x, double r, double W) noexcept {
+    const double coord = w == kBase ? x.z : x.y;
+    const double c0 = w == kWallHigh ? W : 0.0, c1 = w == kWallHigh ? -1.0 : 1.0;
+    return r - (c0 + c1 * coord);
+  }
+  static constexpr int kWalls = SideWalls ? 3 : 1;
+
   /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
   /// every entry is written, the count advances only for touching ones); the entries whose
-  /// contact just ended get their spring reset. Returns the number of lanes.
+  /// contact just ended get their spring reset. Returns the number of lanes. Also screens the
+  /// walls while the grains' positions are at hand: bit w of `near` is set if some grain of the
+  /// block touches wall w or touched it at the last evaluation (its spring needs a reset), so
+  /// the wall pass skips the walls of blocks far from them (most blocks, for every wall).
   CHUTE_PASS static std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                           std::uint8_t* was, std::size_t i0, std::size_t i1,
-                                           double L, double W) noexcept {
+                                           std::uint8_t* was, const std::uint8_t* wall_was,
+                                           unsigned& near, std::size_t i0, std::size_t i1, double L,
+                                           double W) noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
     std::uint32_t* const entry = b.entry.data();
-    std::uint32_t* const gi = b.gi.data();
+    std::uint32_t *const gi = b.gi.data(), *const gj = b.gj.data();
     std::uint32_t* const apart = b.apart.data();
+    double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
     const Vec3* const X = p.x.data();
     const double* const R = p.r.data();
     const PairEntry* const E = nl.entries.data();
     const std::uint32_t* const off = nl.offsets.data();
     std::size_t n = 0, na = 0;
+    unsigned wall_bits = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 xi = X[i];
       const double ri = R[i];
+      for (int w = 0; w < kWalls; ++w) // the walls' own test (NaN counts as touching)
+        wall_bits |= unsigned(!(wall_overlap(w, xi, ri, W) <= 0.0)) << w;
+      if constexpr (Tangential::kHasHistory) wall_bits |= wall_was[i];
       const std::uint32_t e1 = off[i + 1];
       for (std::uint32_t e = off[i]; e < e1; ++e) {
         const PairEntry en = E[e];
@@ -313,7 +334,9 @@ private:
         const Vec3 d = xi - image(X[j], en, L, W);
         const double rs = ri + R[j];
         const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
-        entry[n] = e, gi[n] = std::uint32_t(i);
+        // The lane's geometry is kept (pass 1b would compute the same bits again).
+        entry[n] = e, gi[n] = std::uint32_t(i), gj[n] = j;
+        dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
         n += touching;
         if constexpr (Tangential::kHasHistory) {
           apart[na] = e;
@@ -326,31 +349,25 @@ private:
       Vec3* const H = nl.history.data();
       for (std::size_t k = 0; k < na; ++k) H[apart[k]] = Vec3{};
     }
+    near = wall_bits;
     return n;
   }
 
-  /// Pass 1b: geometry and the bodies' data of the n touching lanes (the geometry computed as
-  /// in the filter, so with the same bits).
+  /// Pass 1b: the bodies' data of the n touching lanes (their geometry is pass 1's).
   CHUTE_PASS static void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
-                                    std::size_t n, double L, double W) noexcept {
-    const std::uint32_t* const entry = b.entry.data();
-    const std::uint32_t* const gi = b.gi.data();
-    double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
+                                    std::size_t n) noexcept {
+    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
+                               *const gj = b.gj.data();
     double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
     double *const mi = b.col(C::kMi), *const mj = b.col(C::kMj);
     double *const vx = b.col(C::kVx), *const vy = b.col(C::kVy), *const vz = b.col(C::kVz);
     double *const ax = b.col(C::kAx), *const ay = b.col(C::kAy), *const az = b.col(C::kAz);
     double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
-    const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
+    const Vec3 *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
-    const PairEntry* const E = nl.entries.data();
     const Vec3* const H = nl.history.data();
     for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = gi[k];
-      const PairEntry en = E[entry[k]];
-      const std::uint32_t j = en.j;
-      const Vec3 d = X[i] - image(X[j], en, L, W);
-      dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
+      const std::size_t i = gi[k], j = gj[k];
       ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
       const Vec3 v = V[i] - V[j];
       vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
@@ -368,26 +385,21 @@ private:
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
   /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
-  /// the same law with its own constants.
+  /// the same law with its own constants. Walls not in `near` (pass 1) have nothing to do.
   CHUTE_PASS static std::size_t find_walls(const Particles& p,
                                            std::array<std::vector<Vec3>, 3>& history,
-                                           ContactBatch& b, std::uint8_t* was, std::size_t i0,
-                                           std::size_t i1, double W) noexcept {
+                                           ContactBatch& b, std::uint8_t* was, unsigned near,
+                                           std::size_t i0, std::size_t i1, double W) noexcept {
     std::uint32_t* const wall = b.entry.data();
     std::uint32_t* const gi = b.gi.data();
     double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
-    // The overlap ri - (c0 + c1 coordinate): ri - z, ri - y and ri - (W - y), each exactly.
-    const auto overlap = [&](int w, std::size_t i) {
-      const double coord = w == kBase ? X[i].z : X[i].y;
-      const double c0 = w == kWallHigh ? W : 0.0, c1 = w == kWallHigh ? -1.0 : 1.0;
-      return R[i] - (c0 + c1 * coord);
-    };
+    const auto overlap = [&](int w, std::size_t i) { return wall_overlap(w, X[i], R[i], W); };
     std::size_t m = 0;
-    constexpr int kWalls = SideWalls ? 3 : 1;
     for (int w = 0; w < kWalls; ++w) {
+      if (!(near >> w & 1u)) continue;
       [[maybe_unused]] Vec3* const h = history[w].data();
       [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
       for (std::size_t i = i0; i < i1; ++i) {
@@ -502,7 +514,8 @@ private:
                                        std::size_t n, std::size_t hi, Vec3* F, Vec3* T, Vec3* BF,
                                        Vec3* BT, Partial* part, std::vector<ContactRecord>* records,
                                        double L, double W) noexcept {
-    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data();
+    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
+                               *const gj = b.gj.data();
     const PairEntry* const E = nl.entries.data();
     Vec3* const H = nl.history.data();
     const double *const fx = b.col(C::kFx), *const fy = b.col(C::kFy), *const fz = b.col(C::kFz);
@@ -514,7 +527,7 @@ private:
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t e = entry[k];
       const std::size_t i = gi[k];
-      const std::uint32_t j = E[e].j;
+      const std::uint32_t j = gj[k];
       const Vec3 f{fx[k], fy[k], fz[k]};
       const bool own = j < hi;
       F[i] += f;

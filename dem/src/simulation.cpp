@@ -60,11 +60,14 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
   const bool bounds = x0.size() == p.size();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
+  // One pass over the grains per half step (spins in the same pass: one sweep of memory, not
+  // two); a scene without rotation has no spin code in its loops.
+  const auto first_half = [&]<bool Spin>() {
 #pragma omp parallel num_threads(nt) if (nt > 1)
-  {
-#pragma omp for schedule(static) nowait reduction(min : lo) reduction(max : hi, yz2)
+#pragma omp for schedule(static) reduction(min : lo) reduction(max : hi, yz2)
     for (long i = 0; i < n; ++i) {
       p.v[i] += (h * p.inv_m[i]) * p.f[i];
+      if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
       p.x[i] += dt * p.v[i];
       if (bounds) {
         const Vec3 d = p.x[i] - x0[i];
@@ -73,25 +76,27 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
         yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
       }
     }
-    if (rotation_) {
-#pragma omp for schedule(static) nowait
-      for (long i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+  };
+  const auto second_half = [&]<bool Spin>() {
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+    for (long i = 0; i < n; ++i) {
+      p.v[i] += (h * p.inv_m[i]) * p.f[i];
+      if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
     }
-  }
+  };
+  if (rotation_)
+    first_half.template operator()<true>();
+  else
+    first_half.template operator()<false>();
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
   if (forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt)))
     state_.list.rebuild(p, box_, scene_.skin, loop_->has_history(), nt);
   compute_forces(tally, records);
-#pragma omp parallel num_threads(nt) if (nt > 1)
-  {
-#pragma omp for schedule(static) nowait
-    for (long i = 0; i < n; ++i) p.v[i] += (h * p.inv_m[i]) * p.f[i];
-    if (rotation_) {
-#pragma omp for schedule(static) nowait
-      for (long i = 0; i < n; ++i) p.w[i] += (h * p.inv_i[i]) * p.t[i];
-    }
-  }
+  if (rotation_)
+    second_half.template operator()<true>();
+  else
+    second_half.template operator()<false>();
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }
