@@ -126,7 +126,7 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   const Periodicity box = sim.box();
   const Vec3 g = sim.gravity();
   ThreadWork work;
-  work.prepare(st.list, st.particles, box, nt);
+  work.prepare(st.list, n, nt);
   ForceLoopContext ctx{st, box, g, c.dt, work};
   StepTally tally;
   loop->compute(ctx, &tally, nullptr);

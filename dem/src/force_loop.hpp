@@ -48,95 +48,104 @@ struct ContactBatch {
   double* col(Col c) noexcept { return data.data() + c * stride; }
 };
 
-/// How the grains are shared among threads: contiguous index ranges of about equal estimated
-/// cost (list entries, touching pairs and walls), cut again after every list rebuild. Each pair is
-/// listed once, with j > i, so a thread writes the forces of its own range directly and those of
-/// partners beyond its range into its own buffer; after a barrier every thread adds the earlier
-/// threads' buffers into its range, in thread order, and zeroes them again. Deterministic for a
-/// thread count; nothing of it is used with one thread, where the loop writes the forces directly.
+/// How the force loop is cut into work. Each grain's force and torque are summed in one order,
+/// whatever the threads: gravity, its walls (base, y = 0, y = W), its own pairs, then the
+/// reactions of the pairs that list it as partner, the pairs taken from the last list entry
+/// down. One thread gets that order by running blocks of grains from the last down and adding
+/// each reaction as it is made. Threads take contiguous ranges of
+/// blocks and do the same within their range; a reaction onto a grain beyond the range waits in
+/// its list entry's slot, and after one barrier each thread gathers, for its grains, the
+/// reactions from below its range, which in the fixed order come last. So every thread count,
+/// and every cut of the ranges, gives the serial run's bits. The cut is therefore free to follow
+/// the measured speed of each thread (a vCPU of a shared machine may run 30 % slower for a
+/// while): rebalance() moves it after every evaluation, and no result depends on it.
 struct ThreadWork {
   int threads = 1;
-  std::vector<std::size_t> begin;         ///< threads + 1 range bounds
-  std::vector<std::size_t> reach;         ///< per thread: 1 + the largest partner index it lists
-  std::vector<std::vector<Vec3>> f, t;    ///< per-thread buffers, zero between evaluations
-  std::vector<std::uint64_t> cost;        ///< estimated cost per grain (threads > 1)
-  std::vector<ContactBatch> pairs, walls; ///< lane buffers, per thread
+  std::vector<std::size_t> blocks; ///< block bounds: block b is grains [blocks[b], blocks[b+1])
+  std::vector<std::size_t> cut;    ///< threads + 1 bounds: thread k runs blocks [cut[k], cut[k+1])
+  std::vector<double> weight;      ///< per block: list entries + grains (a cost estimate)
+  std::vector<double> speed;       ///< per thread: weight per second, smoothed (rebalance())
+  std::vector<double> seconds;     ///< per thread: time of its range in the last evaluation
+  /// A reaction onto a grain beyond its maker's range: the force on i (j gets -f) and the
+  /// torque taken from j. Each thread keeps them in the order it makes them, from the last list
+  /// entry down, which is the order each grain must receive them in.
+  struct Reaction {
+    std::uint32_t j;
+    Vec3 f, t;
+  };
+  std::vector<std::vector<Reaction>> kept; ///< per thread, this evaluation's
+  std::vector<ContactBatch> pairs, walls;  ///< lane buffers, per thread
   /// Which list entries, and which walls of each grain (bit w), were touching when the forces
   /// of this state were last evaluated: a history is non-zero only there, so only contacts
   /// that just ended need their spring reset (a few stores, not one per entry apart).
-  /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
-  /// loaded state resets every spring that is apart.
+  /// prepare() marks everything as touching, so the first
+  /// evaluation after a rebuild or a loaded state resets every spring that is apart.
   std::vector<std::uint8_t> entry_touching, wall_touching;
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
-  /// Estimated costs, in list entries, of a touching pair or wall and of a grain (prepare()).
-  static constexpr std::uint64_t kContactCost = 8, kGrainCost = 1;
 
-  /// Cuts the ranges for the list as it is now (call after every rebuild or state load). The
-  /// weights come from the positions at the rebuild, which a checkpoint holds, so a resumed run
-  /// cuts the same ranges as an uninterrupted one.
-  void prepare(const NeighbourList& nl, const Particles& p, const Periodicity& box, int nt) {
-    const std::size_t n = p.size();
+  /// Cuts the blocks for the list as it is now: call after every rebuild or state load. The
+  /// blocks depend on the list alone.
+  void prepare(const NeighbourList& nl, std::size_t n, int nt) {
     threads = std::max(1, nt);
-    begin.assign(threads + 1, n);
-    begin[0] = 0;
-    reach.assign(threads, 0);
-    cost.clear();
     std::size_t widest = 0; // a block holds at least one grain, whatever its entry count
     for (std::size_t i = 0; i < n; ++i)
       widest = std::max<std::size_t>(widest, nl.offsets[i + 1] - nl.offsets[i]);
+    const std::size_t cap = std::max(kBlockEntries, widest);
+    blocks.assign(1, 0);
+    weight.clear();
+    for (std::size_t i0 = 0; i0 < n;) {
+      std::size_t i1 = i0 + 1;
+      while (i1 < n && i1 - i0 < kBlockGrains && nl.offsets[i1 + 1] - nl.offsets[i0] <= cap) ++i1;
+      blocks.push_back(i1);
+      weight.push_back(double(nl.offsets[i1] - nl.offsets[i0] + (i1 - i0)));
+      i0 = i1;
+    }
     entry_touching.assign(nl.entries.size(), 1);
     wall_touching.assign(n, 7);
     pairs.resize(threads);
     walls.resize(threads);
-    for (auto& b : pairs) b.reserve(std::max(kBlockEntries, widest));
+    for (auto& b : pairs) b.reserve(cap);
     for (auto& b : walls) b.reserve(3 * kBlockGrains);
-    if (threads == 1 || n == 0) {
-      f.clear();
-      t.clear();
-      return;
-    }
-    // Cost in units of a list entry that is not touching (measured on the chute bed with perf,
-    // one thread: ~3.3 ns to test an entry, ~26 ns more to load, evaluate and add a touching
-    // pair or wall, ~4 ns for the wall tests of a grain): a contact costs ~8 entries, a grain
-    // ~1 (kContactCost, kGrainCost). Touching is judged at the rebuild positions.
-    const std::vector<Vec3>& x = nl.x_at_rebuild;
-    const bool positions = x.size() == n; // always, once the list has been built
-    const bool walls = !box.periodic_y;
-    cost.assign(n, 0);
-    std::uint64_t total = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint64_t c = kGrainCost + (nl.offsets[i + 1] - nl.offsets[i]);
-      for (std::uint32_t e = nl.offsets[i]; positions && e < nl.offsets[i + 1]; ++e) {
-        const PairEntry& en = nl.entries[e];
-        const Vec3 d{x[i].x - x[en.j].x - en.sx * box.length,
-                     x[i].y - x[en.j].y - en.sy * box.width, x[i].z - x[en.j].z};
-        const double rs = p.r[i] + p.r[en.j];
-        c += kContactCost * (norm2(d) < rs * rs);
-      }
-      if (positions)
-        c += kContactCost *
-             ((x[i].z < p.r[i]) + (walls && (x[i].y < p.r[i] || box.width - x[i].y < p.r[i])));
-      cost[i] = c;
-      total += c;
-    }
-    std::uint64_t done = 0;
-    int k = 1;
-    for (std::size_t i = 0; i < n && k < threads; ++i) {
-      done += cost[i];
-      while (k < threads && done * std::uint64_t(threads) >= total * std::uint64_t(k))
-        begin[k++] = i + 1;
-    }
-    for (int k2 = 0; k2 < threads; ++k2)
-      for (std::size_t i = begin[k2]; i < begin[k2 + 1]; ++i)
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
-          reach[k2] = std::max<std::size_t>(reach[k2], nl.entries[e].j + 1);
-    if (f.size() != std::size_t(threads) || f[0].size() != n) {
-      f.assign(threads, std::vector<Vec3>(n));
-      t.assign(threads, std::vector<Vec3>(n));
+    if (speed.size() != std::size_t(threads)) speed.assign(threads, 1.0); // kept across rebuilds
+    seconds.assign(threads, 0.0);
+    recut();
+    kept.resize(threads);
+  }
+
+  /// Ranges of about equal time: each thread's share of the weight in proportion to its speed.
+  void recut() {
+    const std::size_t nb = blocks.size() - 1;
+    cut.assign(threads + 1, nb);
+    cut[0] = 0;
+    double total = 0, speeds = 0;
+    for (double w : weight) total += w;
+    for (double v : speed) speeds += v;
+    double done = 0, target = 0;
+    std::size_t b = 0;
+    for (int k = 0; k + 1 < threads; ++k) {
+      target += total * speed[k] / speeds;
+      while (b < nb && done + 0.5 * weight[b] < target) done += weight[b++];
+      cut[k + 1] = b;
     }
   }
+
+  /// After an evaluation with threads: each thread's speed (weight of its range over its time),
+  /// smoothed over a few evaluations so one interrupted step does not throw the cut, then recut.
+  void rebalance() {
+    for (int k = 0; k < threads; ++k) {
+      double w = 0;
+      for (std::size_t b = cut[k]; b < cut[k + 1]; ++b) w += weight[b];
+      if (seconds[k] > 0 && w > 0) speed[k] = 0.7 * speed[k] + 0.3 * (w / seconds[k]);
+    }
+    recut();
+  }
+  std::size_t block_count() const noexcept { return blocks.size() - 1; }
+  /// The grains of thread k's range. The integration loops use the same ranges, so a thread
+  /// finds its grains' positions, velocities and forces in its own cache.
+  std::size_t first_grain(int k) const noexcept { return blocks[cut[k]]; }
+  std::size_t end_grain(int k) const noexcept { return blocks[cut[k + 1]]; }
 };
 
 // The passes stay separate functions (called once per block, so the calls cost nothing) so a
@@ -191,76 +200,39 @@ public:
   }
 
 private:
+  struct Partial {
+    std::array<Vec3, 3> wall_force{};
+    std::size_t pair_contacts = 0, wall_contacts = 0;
+    double max_overlap = 0, elastic = 0, dissipated = 0;
+    std::vector<ContactRecord> records;
+  };
+
   template <bool Measure>
   void run(ForceLoopContext& ctx, StepTally* tally, std::vector<ContactRecord>* records) {
-    Particles& p = ctx.state.particles;
-    NeighbourList& nl = ctx.state.list;
     ThreadWork& work = ctx.work;
     const int nt = work.threads;
-    // Per-thread partial sums, reduced in thread order: deterministic for a given thread count.
-    std::vector<Partial> partial(Measure ? nt : 0);
-    const double L = ctx.box.length, W = ctx.box.width;
-    const double dt = ctx.dt;
-
+    // Measured sums per block, reduced in block order: the same bits for any thread count.
+    std::vector<Partial> partial(Measure ? work.block_count() : 0);
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
-      const int tid = nt > 1 ? omp_get_thread_num() : 0;
-      const std::size_t lo = work.begin[tid], hi = work.begin[tid + 1];
-      Vec3* const F = p.f.data();
-      Vec3* const T = p.t.data();
-      // Partners beyond this thread's range go to its buffer (with one thread there are none).
-      Vec3* const BF = nt > 1 ? work.f[tid].data() : F;
-      Vec3* const BT = nt > 1 ? work.t[tid].data() : T;
-      [[maybe_unused]] Partial* part = Measure ? &partial[tid] : nullptr;
-      for (std::size_t i = lo; i < hi; ++i) {
-        F[i] = p.m[i] * ctx.gravity;
-        T[i] = Vec3{};
-      }
-
-      // Blocks of grains, each in four passes: find the touching list entries and walls (no
-      // branch on the outcome: a mispredicted branch per entry cost more than the contact law);
-      // load them into lanes; evaluate the law over all lanes at once; add the forces in list
-      // order, then the walls. A grain's force receives its partners' terms
-      // (from grains before it), then its own pairs', then its walls', exactly the order of a
-      // contact-by-contact loop; the law's arithmetic is the same per lane; so the result is
-      // that loop's, bit for bit.
-      ContactBatch& pb = work.pairs[tid];
-      ContactBatch& wb = work.walls[tid];
-      for (std::size_t i0 = lo; i0 < hi;) {
-        std::size_t i1 = i0 + 1;
-        while (i1 < hi && i1 - i0 < ThreadWork::kBlockGrains &&
-               nl.offsets[i1 + 1] - nl.offsets[i0] <= pb.capacity)
-          ++i1;
-        unsigned near = 0; // walls some grain of the block touches or touched (bit w)
-        const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(),
-                                         work.wall_touching.data(), near, i0, i1, L, W);
-        load_pairs(p, nl, pb, n);
-        const std::size_t m =
-            find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
-        evaluate_pairs<Measure>(pb, n, dt);
-        evaluate_walls<Measure>(wb, m, dt);
-        scatter_pairs<Measure>(p, nl, pb, n, hi, F, T, BF, BT, part, records, L, W);
-        for (std::size_t k = 0; k < m; ++k)
-          scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, records);
-        i0 = i1;
+      // Fewer threads than asked for (a thread limit): the first takes the missing ranges.
+      const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
+      for (int k = tid; k < nt; k += got) {
+        const double t0 = nt > 1 ? omp_get_wtime() : 0.0;
+        const std::size_t b0 = work.cut[k], b1 = work.cut[k + 1];
+        const std::size_t hi = work.blocks[b1];
+        work.kept[k].clear();
+        for (std::size_t b = b1; b-- > b0;)
+          block<Measure>(ctx, b, tid, hi, work.kept[k], partial, records);
+        if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
       }
       if (nt > 1) {
 #pragma omp barrier
-        for (int k = 0; k < tid; ++k) { // only earlier threads list partners in this range
-          const std::size_t stop = std::min(hi, work.reach[k]);
-          Vec3* const bf = work.f[k].data();
-          Vec3* const bt = work.t[k].data();
-          for (std::size_t i = lo; i < stop; ++i) {
-            F[i] += bf[i];
-            bf[i] = Vec3{};
-            if constexpr (Tangential::kHasTorque) {
-              T[i] += bt[i];
-              bt[i] = Vec3{};
-            }
-          }
-        }
+        for (int k = tid; k < nt; k += got)
+          gather_reactions(ctx, k, work.blocks[work.cut[k]], work.blocks[work.cut[k + 1]]);
       }
     }
+    if (nt > 1) work.rebalance();
     if constexpr (Measure) {
       for (auto& part : partial) {
         if (tally) {
@@ -276,12 +248,43 @@ private:
     }
   }
 
-  struct Partial {
-    std::array<Vec3, 3> wall_force{};
-    std::size_t pair_contacts = 0, wall_contacts = 0;
-    double max_overlap = 0, elastic = 0, dissipated = 0;
-    std::vector<ContactRecord> records;
-  };
+  /// One block of grains, in passes: find the touching list entries and walls (no branch on the
+  /// outcome: a mispredicted branch per entry cost more than the contact law); load them into
+  /// lanes; evaluate the law over all lanes at once; add each grain's own terms; then the
+  /// reactions onto the partners: added at once below `hi` (the end of this thread's range),
+  /// kept in the entries' slots beyond it.
+  template <bool Measure>
+  void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t hi,
+             std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,
+             const std::vector<ContactRecord>* records) {
+    Particles& p = ctx.state.particles;
+    NeighbourList& nl = ctx.state.list;
+    ThreadWork& work = ctx.work;
+    const double L = ctx.box.length, W = ctx.box.width;
+    const std::size_t i0 = work.blocks[b], i1 = work.blocks[b + 1];
+    Vec3* const F = p.f.data();
+    Vec3* const T = p.t.data();
+    [[maybe_unused]] Partial* part = Measure ? &partial[b] : nullptr;
+    std::vector<ContactRecord>* const rec = Measure && records ? &part->records : nullptr;
+    ContactBatch& pb = work.pairs[tid];
+    ContactBatch& wb = work.walls[tid];
+    unsigned near = 0; // walls some grain of the block touches or touched (bit w)
+    const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(),
+                                     work.wall_touching.data(), near, i0, i1, L, W);
+    load_pairs(p, nl, pb, n);
+    const std::size_t m =
+        find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
+    evaluate_pairs<Measure>(pb, n, ctx.dt);
+    evaluate_walls<Measure>(wb, m, ctx.dt);
+    for (std::size_t i = i0; i < i1; ++i) {
+      F[i] = p.m[i] * ctx.gravity;
+      T[i] = Vec3{};
+    }
+    for (std::size_t k = 0; k < m; ++k)
+      scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, rec);
+    scatter_pairs<Measure>(p, nl, pb, n, hi, F, T, kept, part, rec, L, W);
+  }
+
   using C = ContactBatch;
 
   /// The image of j that entry `en` interacts through. One function for the filter, the lanes
@@ -508,15 +511,18 @@ private:
     part->dissipated += b.col(C::kDiss)[k];
   }
 
-  /// Pass 3 for the pair lanes: forces and torques onto both grains, springs into the list.
+  /// Pass 3 for the pair lanes, from the last lane down: the force and torque onto i, the
+  /// spring into the list, and the reaction onto j: added at once below `hi` (the end of this
+  /// thread's range), kept beyond it. From the last lane down, each grain
+  /// has its own terms before any reaction reaches it (reactions come from lower grains), and
+  /// receives them from the highest grain down: the fixed order.
   template <bool Measure>
   CHUTE_PASS static void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                       std::size_t n, std::size_t hi, Vec3* F, Vec3* T, Vec3* BF,
-                                       Vec3* BT, Partial* part, std::vector<ContactRecord>* records,
-                                       double L, double W) noexcept {
+                                       std::size_t n, std::size_t hi, Vec3* F, Vec3* T,
+                                       std::vector<ThreadWork::Reaction>& kept, Partial* part,
+                                       std::vector<ContactRecord>* records, double L, double W) {
     const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
                                *const gj = b.gj.data();
-    const PairEntry* const E = nl.entries.data();
     Vec3* const H = nl.history.data();
     const double *const fx = b.col(C::kFx), *const fy = b.col(C::kFy), *const fz = b.col(C::kFz);
     const double *const tix = b.col(C::kTix), *const tiy = b.col(C::kTiy),
@@ -524,28 +530,43 @@ private:
     const double *const tjx = b.col(C::kTjx), *const tjy = b.col(C::kTjy),
                         *const tjz = b.col(C::kTjz);
     const double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::uint32_t e = entry[k];
+    for (std::size_t k = n; k-- > 0;) {
+      const std::uint32_t e = entry[k], j = gj[k];
       const std::size_t i = gi[k];
-      const std::uint32_t j = gj[k];
       const Vec3 f{fx[k], fy[k], fz[k]};
-      const bool own = j < hi;
       F[i] += f;
-      (own ? F : BF)[j] -= f;
-      if constexpr (Tangential::kHasTorque) {
-        T[i] -= Vec3{tix[k], tiy[k], tiz[k]};
-        (own ? T : BT)[j] -= Vec3{tjx[k], tjy[k], tjz[k]};
-      }
+      if constexpr (Tangential::kHasTorque) T[i] -= Vec3{tix[k], tiy[k], tiz[k]};
       if constexpr (Tangential::kHasHistory) H[e] = Vec3{hx[k], hy[k], hz[k]};
+      [[maybe_unused]] const Vec3 tj{tjx[k], tjy[k], tjz[k]};
+      if (j < hi) {
+        F[j] -= f;
+        if constexpr (Tangential::kHasTorque) T[j] -= tj;
+      } else {
+        kept.push_back({j, f, tj});
+      }
       if constexpr (Measure) {
         ++part->pair_contacts;
         add_measured(part, b, k);
-        if (records) {
-          part->records.push_back(
-              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], E[e], L, W), f});
-        }
+        if (records)
+          records->push_back(
+              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], nl.entries[e], L, W), f});
       }
     }
+  }
+
+  /// After the barrier, thread k: grains [lo, hi) take the reactions kept for them by the
+  /// threads below, which in the fixed order come after all others: thread k - 1's first (its
+  /// entries are the higher), each list in the order it was made.
+  CHUTE_PASS static void gather_reactions(ForceLoopContext& ctx, int k, std::size_t lo,
+                                          std::size_t hi) noexcept {
+    Vec3* const F = ctx.state.particles.f.data();
+    Vec3* const T = ctx.state.particles.t.data();
+    for (int src = k - 1; src >= 0; --src)
+      for (const ThreadWork::Reaction& r : ctx.work.kept[src]) {
+        if (r.j < lo || r.j >= hi) continue;
+        F[r.j] -= r.f;
+        if constexpr (Tangential::kHasTorque) T[r.j] -= r.t;
+      }
   }
 
   /// Pass 3, one wall lane.
@@ -565,8 +586,8 @@ private:
       add_measured(part, b, k);
       const double delta = b.col(C::kDelta)[k];
       if (records)
-        part->records.push_back({std::uint32_t(i), -1 - std::int32_t(w), p.x[i],
-                                 p.x[i] - (p.r[i] - delta) * get3(b, C::kDx, k), f});
+        records->push_back({std::uint32_t(i), -1 - std::int32_t(w), p.x[i],
+                            p.x[i] - (p.r[i] - delta) * get3(b, C::kDx, k), f});
     }
   }
 

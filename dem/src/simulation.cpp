@@ -38,7 +38,7 @@ std::string Simulation::force_loop_name() const {
 }
 
 void Simulation::prepare_threads() {
-  work_->prepare(state_.list, state_.particles, box_, threads_);
+  work_->prepare(state_.list, state_.particles.size(), threads_);
   work_for_rebuild_ = state_.list.rebuild_count;
 }
 
@@ -50,7 +50,6 @@ void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* re
 
 void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   Particles& p = state_.particles;
-  const long n = static_cast<long>(p.size());
   const double h = 0.5 * contacts_.dt, dt = contacts_.dt;
   const int nt = threads_;
   // Velocity Verlet: half kick, drift, forces at the new positions, half kick. Grain by grain,
@@ -61,27 +60,37 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const bool bounds = x0.size() == p.size();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
   // One pass over the grains per half step (spins in the same pass: one sweep of memory, not
-  // two); a scene without rotation has no spin code in its loops.
+  // two); a scene without rotation has no spin code in its loops. Each thread takes the grains
+  // of its force-loop range (ThreadWork), whose data are then in its own cache.
+  if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
+  const ThreadWork& work = *work_;
   const auto first_half = [&]<bool Spin>() {
-#pragma omp parallel num_threads(nt) if (nt > 1)
-#pragma omp for schedule(static) reduction(min : lo) reduction(max : hi, yz2)
-    for (long i = 0; i < n; ++i) {
-      p.v[i] += (h * p.inv_m[i]) * p.f[i];
-      if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
-      p.x[i] += dt * p.v[i];
-      if (bounds) {
-        const Vec3 d = p.x[i] - x0[i];
-        lo = std::min(lo, d.x);
-        hi = std::max(hi, d.x);
-        yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
-      }
+#pragma omp parallel num_threads(nt) if (nt > 1) reduction(min : lo) reduction(max : hi, yz2)
+    {
+      const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
+      for (int k = tid; k < nt; k += got)
+        for (std::size_t i = work.first_grain(k), end = work.end_grain(k); i < end; ++i) {
+          p.v[i] += (h * p.inv_m[i]) * p.f[i];
+          if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+          p.x[i] += dt * p.v[i];
+          if (bounds) {
+            const Vec3 d = p.x[i] - x0[i];
+            lo = std::min(lo, d.x);
+            hi = std::max(hi, d.x);
+            yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
+          }
+        }
     }
   };
   const auto second_half = [&]<bool Spin>() {
-#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
-    for (long i = 0; i < n; ++i) {
-      p.v[i] += (h * p.inv_m[i]) * p.f[i];
-      if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+#pragma omp parallel num_threads(nt) if (nt > 1)
+    {
+      const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
+      for (int k = tid; k < nt; k += got)
+        for (std::size_t i = work.first_grain(k), end = work.end_grain(k); i < end; ++i) {
+          p.v[i] += (h * p.inv_m[i]) * p.f[i];
+          if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+        }
     }
   };
   if (rotation_)

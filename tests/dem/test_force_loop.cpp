@@ -16,7 +16,10 @@ bool same_bits(const dem::Vec3& a, const dem::Vec3& b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-/// The contact-by-contact loop (the engine's loop before it was batched), for one variant.
+/// The contact-by-contact loop, for one variant, in the engine's order of summation: grains
+/// from the last down; each gets gravity, its walls, then its own pairs from its last list entry
+/// down, handing each pair's reaction to the partner at once (a partner is a higher grain, so
+/// its reactions arrive after its own terms, from the last entry down).
 template <class Tangential, bool SideWalls>
 void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pair,
                       const dem::ContactLaw<Tangential>& wall, const dem::Periodicity& box,
@@ -25,13 +28,30 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
   dem::Particles& p = s.particles;
   dem::NeighbourList& nl = s.list;
   const double L = box.length, W = box.width;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  for (std::size_t i = p.size(); i-- > 0;) {
+    const double ri = p.r[i];
     p.f[i] = p.m[i] * g;
     p.t[i] = Vec3{};
-  }
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double ri = p.r[i];
-    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+    const Vec3 normals[3] = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
+    const double overlaps[3] = {ri - p.x[i].z, ri - p.x[i].y, ri - (W - p.x[i].y)};
+    for (int w = 0; w < (SideWalls ? 3 : 1); ++w) {
+      Vec3& h = s.wall_history[w][i];
+      if (overlaps[w] <= 0.0) {
+        if constexpr (Tangential::kHasHistory) h = Vec3{};
+        continue;
+      }
+      ++walls;
+      Vec3 v_rel = p.v[i];
+      if constexpr (Tangential::kHasTorque) v_rel = v_rel - cross(ri * p.w[i], normals[w]);
+      Vec3 xi{};
+      if constexpr (Tangential::kHasHistory) xi = h;
+      const dem::ContactForce cf =
+          wall.evaluate(normals[w], overlaps[w], v_rel, p.m[i], dt, &xi, nullptr);
+      if constexpr (Tangential::kHasHistory) h = xi;
+      p.f[i] += cf.total;
+      if constexpr (Tangential::kHasTorque) p.t[i] -= ri * cross(normals[w], cf.tangential);
+    }
+    for (std::uint32_t e = nl.offsets[i + 1]; e-- > nl.offsets[i];) {
       const dem::PairEntry& en = nl.entries[e];
       const std::uint32_t j = en.j;
       const Vec3 d = p.x[i] - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
@@ -57,25 +77,6 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
         p.t[i] -= ri * tq;
         p.t[j] -= p.r[j] * tq;
       }
-    }
-    const Vec3 normals[3] = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
-    const double overlaps[3] = {ri - p.x[i].z, ri - p.x[i].y, ri - (W - p.x[i].y)};
-    for (int w = 0; w < (SideWalls ? 3 : 1); ++w) {
-      Vec3& h = s.wall_history[w][i];
-      if (overlaps[w] <= 0.0) {
-        if constexpr (Tangential::kHasHistory) h = Vec3{};
-        continue;
-      }
-      ++walls;
-      Vec3 v_rel = p.v[i];
-      if constexpr (Tangential::kHasTorque) v_rel = v_rel - cross(ri * p.w[i], normals[w]);
-      Vec3 xi{};
-      if constexpr (Tangential::kHasHistory) xi = h;
-      const dem::ContactForce cf =
-          wall.evaluate(normals[w], overlaps[w], v_rel, p.m[i], dt, &xi, nullptr);
-      if constexpr (Tangential::kHasHistory) h = xi;
-      p.f[i] += cf.total;
-      if constexpr (Tangential::kHasTorque) p.t[i] -= ri * cross(normals[w], cf.tangential);
     }
   }
 }
@@ -112,7 +113,8 @@ void verlet_step(dem::EngineState& s, const dem::Periodicity& box, double skin, 
 /// (contacts end and begin: the reset of ended springs is exercised); counts the vectors whose
 /// bits differ (forces, torques, springs; positions, velocities and spins after stepping).
 template <class Tangential, bool SideWalls>
-Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::uint64_t more) {
+Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::uint64_t more,
+                int threads = 1) {
   const dem::Scene scene = test::scene(sets);
   const dem::DerivedContacts c = dem::derive_contacts(scene);
   dem::Simulation sim(scene, c, dem::make_initial_packing(scene));
@@ -130,7 +132,8 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
   dem::ThreadWork work;
   std::uint64_t prepared_for = ~0ull;
   const auto engine_forces = [&](dem::EngineState& s, std::uint64_t list) {
-    if (list != prepared_for) work.prepare(s.list, s.particles, box, 1), prepared_for = list;
+    if (list != prepared_for)
+      work.prepare(s.list, s.particles.size(), threads), prepared_for = list;
     dem::ForceLoopContext ctx{s, box, g, c.dt, work};
     loop.compute(ctx, nullptr, nullptr);
   };
@@ -141,7 +144,7 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
   };
   engine_forces(engine, engine.list.rebuild_count);
   dem::ThreadWork work_m; // it remembers which contacts were touching: one per state
-  work_m.prepare(measured.list, measured.particles, box, 1);
+  work_m.prepare(measured.list, measured.particles.size(), threads);
   dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work_m};
   loop.compute(ctx_m, &out.tally, nullptr);
   reference_forces<Tangential, SideWalls>(reference, pair, wall, box, g, c.dt, out.pairs,
@@ -214,4 +217,22 @@ TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits"
     CHECK(o.pairs > 20); // 47 when written
     CHECK(o.different == 0);
   }
+}
+
+// Threads take blocks as they come free and gather the reactions after a barrier; the order of
+// every sum is fixed, so any thread count must give the one-thread bits (the reference's).
+TEST_CASE("any number of threads gives the contact-by-contact loop's bits", "[dem][threads]") {
+  for (int threads : {2, 3, 7}) {
+    INFO(threads << " threads");
+    const Outcome o = compare<dem::TangentialSpringCoulomb, true>(kChute, 12000, 1500, threads);
+    CHECK(o.pairs > 70);
+    CHECK(o.rebuilds > 0);
+    CHECK(o.different == 0);
+    CHECK(o.tally.pair_contacts == o.pairs);
+    CHECK(o.tally.wall_contacts == o.walls);
+  }
+  const Outcome o = compare<dem::NoTangential, true>(
+      kChute + std::vector<std::string>{"grain.friction=0", "wall.friction=0"}, 12000, 1500, 2);
+  CHECK(o.pairs > 20);
+  CHECK(o.different == 0);
 }

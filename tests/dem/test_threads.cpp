@@ -1,5 +1,6 @@
-// Threads share the work, not the physics: the list is the serial one entry for entry, a thread
-// count repeats itself bit for bit, and different counts differ only by summation order.
+// Threads share the work, not the physics: the list is the serial one entry for entry, and every
+// thread count gives the serial run's bits (each sum has one order, whoever computes it).
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -60,61 +61,66 @@ TEST_CASE("the threaded list rebuild gives the serial list, entry for entry, his
   CHECK(carried > 10); // the test saw real springs
 }
 
-TEST_CASE("the grains are cut into contiguous ranges of about equal work", "[dem][threads]") {
+TEST_CASE("the blocks cover the grains in order, the same for any thread count; the ranges follow "
+          "the threads' speeds",
+          "[dem][threads]") {
   const auto s = chute_scene(1);
   auto sim = make(s);
   sim.run(4000); // fallen onto the base: dense below, dilute above, as a chute is
   const auto& nl = sim.neighbour_list();
   const std::size_t n = sim.particles().size();
-  for (int nt : {2, 3, 5}) {
-    dem::ThreadWork w;
-    w.prepare(nl, sim.particles(), sim.box(), nt);
-    REQUIRE(w.begin.size() == std::size_t(nt) + 1);
-    REQUIRE(w.cost.size() == n);
-    CHECK(w.begin.front() == 0);
-    CHECK(w.begin.back() == n);
-    double total = 0, largest = 0;
-    for (auto c : w.cost) total += c, largest = std::max(largest, double(c));
-    for (int k = 0; k < nt; ++k) {
-      REQUIRE(w.begin[k] <= w.begin[k + 1]);
-      double work = 0;
-      for (std::size_t i = w.begin[k]; i < w.begin[k + 1]; ++i) work += w.cost[i];
-      INFO("threads " << nt << ", range " << k);
-      CHECK(std::fabs(work - total / nt) <= largest);
-      for (std::size_t i = w.begin[k]; i < w.begin[k + 1]; ++i)
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
-          CHECK(nl.entries[e].j < w.reach[k]);
-    }
+  dem::ThreadWork one, three;
+  one.prepare(nl, n, 1);
+  three.prepare(nl, n, 3);
+  CHECK(one.blocks == three.blocks); // the cut into blocks does not depend on the threads
+  REQUIRE(three.blocks.front() == 0);
+  REQUIRE(three.blocks.back() == n);
+  const std::size_t nb = three.block_count();
+  CHECK(nb >= n / dem::ThreadWork::kBlockGrains);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::size_t i0 = three.blocks[b], i1 = three.blocks[b + 1];
+    REQUIRE(i0 < i1);
+    CHECK(i1 - i0 <= dem::ThreadWork::kBlockGrains);
+    CHECK((i1 - i0 == 1 || nl.offsets[i1] - nl.offsets[i0] <= dem::ThreadWork::kBlockEntries));
   }
-  // Touching pairs and walls cost more than list entries that are apart: the grains filled in
-  // first (the bottom layers, on the base and packed) come out with fewer grains per range.
-  dem::ThreadWork w;
-  w.prepare(nl, sim.particles(), sim.box(), 2);
-  CHECK(w.begin[1] < n / 2);
-  double total = 0;
-  for (auto c : w.cost) total += c;
-  CHECK(total > nl.offsets[n] + double(dem::ThreadWork::kGrainCost) * n +
-                    double(dem::ThreadWork::kContactCost) * 10); // more than 10 contacts counted
+  // Equal speeds: ranges of equal weight, to within one block.
+  const auto range_weight = [&](const dem::ThreadWork& w, int k) {
+    double sum = 0;
+    for (std::size_t b = w.cut[k]; b < w.cut[k + 1]; ++b) sum += w.weight[b];
+    return sum;
+  };
+  double total = 0, largest = 0;
+  for (double w : three.weight) total += w, largest = std::max(largest, w);
+  REQUIRE(three.cut.size() == 4);
+  CHECK(three.cut.front() == 0);
+  CHECK(three.cut.back() == nb);
+  for (int k = 0; k < 3; ++k) CHECK(std::fabs(range_weight(three, k) - total / 3) <= largest);
+  // Thread 0 took twice as long as the others for its range: it is given less.
+  three.seconds = {2.0, 1.0, 1.0};
+  for (int r = 0; r < 20; ++r) {
+    const double w0 = range_weight(three, 0), w1 = range_weight(three, 1),
+                 w2 = range_weight(three, 2);
+    three.seconds = {2.0 * w0 / (total / 3), w1 / (total / 3), w2 / (total / 3)};
+    three.rebalance();
+  }
+  CHECK(range_weight(three, 0) == Approx(total / 5).margin(2 * largest)); // speeds 1 : 2 : 2
+  CHECK(range_weight(three, 1) == Approx(2 * total / 5).margin(2 * largest));
 }
 
-TEST_CASE("a thread count repeats itself bit for bit; other counts agree to round-off",
-          "[dem][threads][determinism]") {
+TEST_CASE("every thread count gives the serial run bit for bit", "[dem][threads][determinism]") {
   auto serial = make(chute_scene(1));
-  auto two_a = make(chute_scene(2)), two_b = make(chute_scene(2)), three = make(chute_scene(3));
+  auto two = make(chute_scene(2)), three = make(chute_scene(3)), five = make(chute_scene(5));
   const int steps = 3000;
   serial.run(steps);
-  two_a.run(steps);
-  two_b.run(steps);
+  two.run(steps);
   three.run(steps);
+  five.run(steps);
   REQUIRE(serial.neighbour_list().rebuild_count > 3); // rebuilds happened on the way
-  CHECK(worst_difference(two_a, two_b) == 0.0);
-  // Summation order differs between counts; over 3000 steps of a dense flow the round-off stays
-  // far below any physical scale (a wrong partner or a lost force would show at 1e-3 and up).
-  const double d2 = worst_difference(serial, two_a), d3 = worst_difference(serial, three);
-  INFO("serial vs 2 threads " << d2 << ", vs 3 threads " << d3);
-  CHECK(d2 < 1e-9);
-  CHECK(d3 < 1e-9);
-  CHECK(serial.neighbour_list().entries.size() == three.neighbour_list().entries.size());
+  // A wrong partner, a lost reaction or a sum in another order would show here: the flow is
+  // dense and chaotic, so one flipped bit grows to ~1e-3 within these steps.
+  CHECK(worst_difference(serial, two) == 0.0);
+  CHECK(worst_difference(serial, three) == 0.0);
+  CHECK(worst_difference(serial, five) == 0.0);
 }
 
 TEST_CASE("threads measure the same wall forces and contacts as one thread", "[dem][threads]") {
@@ -128,10 +134,11 @@ TEST_CASE("threads measure the same wall forces and contacts as one thread", "[d
   CHECK(t1.pair_contacts == t2.pair_contacts);
   CHECK(t1.wall_contacts == t2.wall_contacts);
   REQUIRE(t1.wall_contacts > 0);
-  for (int w = 0; w < 3; ++w) {
-    CHECK(t1.wall_force[w].x == Approx(t2.wall_force[w].x).epsilon(1e-9).margin(1e-9));
-    CHECK(t1.wall_force[w].y == Approx(t2.wall_force[w].y).epsilon(1e-9).margin(1e-9));
-    CHECK(t1.wall_force[w].z == Approx(t2.wall_force[w].z).epsilon(1e-9).margin(1e-9));
+  for (int w = 0; w < 3; ++w) { // summed per block, in block order: the same bits
+    CHECK(t1.wall_force[w].x == t2.wall_force[w].x);
+    CHECK(t1.wall_force[w].y == t2.wall_force[w].y);
+    CHECK(t1.wall_force[w].z == t2.wall_force[w].z);
   }
-  CHECK(t1.dissipated == Approx(t2.dissipated).epsilon(1e-9));
+  CHECK(t1.dissipated == t2.dissipated);
+  CHECK(t1.elastic_energy == t2.elastic_energy);
 }
