@@ -22,6 +22,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <sstream>
 #include <toml++/toml.h>
@@ -425,10 +426,20 @@ Snapshot Driver::snapshot() const {
   Snapshot s;
   s.step = sim_->step_count();
   s.time = sim_->time();
-  s.x = p.x, s.v = p.v, s.w = p.w, s.id = p.id;
-  s.image.resize(3 * p.size());
-  for (std::size_t i = 0; i < p.size(); ++i)
-    s.image[3 * i] = p.img_x[i], s.image[3 * i + 1] = p.img_y[i];
+  // Rows in id order: the engine renumbers grains by position (spatial_order.hpp), and a row
+  // should be the same grain in every snapshot (ParaView and h5py users index by row).
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  const std::size_t n = p.size();
+  s.x.resize(n), s.v.resize(n), s.w.resize(n), s.id.resize(n);
+  s.image.assign(3 * n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    s.x[k] = p.x[i], s.v[k] = p.v[i], s.w[k] = p.w[i], s.id[k] = p.id[i];
+    s.image[3 * k] = p.img_x[i], s.image[3 * k + 1] = p.img_y[i];
+  }
   return s;
 }
 

@@ -9,6 +9,7 @@
 
 #include "chute/common/error.hpp"
 #include "chute/dem/lammps_data.hpp"
+#include "chute/dem/spatial_order.hpp"
 #include "chute/dem/units.hpp"
 #include "force_loop.hpp"
 
@@ -27,7 +28,7 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
   if (loop_->has_history())
     for (auto& h : state_.wall_history) h.assign(n, Vec3{});
   work_ = std::make_unique<ThreadWork>();
-  state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history(), threads_);
+  rebuild_list();
   compute_forces(nullptr, nullptr);
 }
 
@@ -35,6 +36,11 @@ Simulation::~Simulation() = default;
 
 std::string Simulation::force_loop_name() const {
   return loop_->name();
+}
+
+void Simulation::rebuild_list() {
+  if (spatial_order_due(state_, box_, scene_.skin)) spatial_order(state_, box_, scene_.skin);
+  state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history(), threads_);
 }
 
 void Simulation::prepare_threads() {
@@ -100,7 +106,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
   if (forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt)))
-    state_.list.rebuild(p, box_, scene_.skin, loop_->has_history(), nt);
+    rebuild_list();
   compute_forces(tally, records);
   if (rotation_)
     second_half.template operator()<true>();

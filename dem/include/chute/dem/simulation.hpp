@@ -93,6 +93,7 @@ public:
 
 private:
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
+  void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
   Scene scene_;
   DerivedContacts contacts_;

@@ -1,0 +1,173 @@
+// The engine renumbers the grains by position (spatial_order.hpp). A renumbering must be a pure
+// relabelling: every grain keeps its data, every contact keeps its spring (seen from whichever
+// grain now owns it), and the run goes on as it would have, up to summation order.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <tuple>
+
+#include "chute/dem/spatial_order.hpp"
+#include "test_helpers.hpp"
+
+using namespace chute;
+
+namespace {
+
+// 2200 grains (above kSpatialOrderMinGrains), walls, flowing: springs on pairs and walls.
+dem::Scene bed(int threads = 1) {
+  return test::scene({"geometry.length=12", "geometry.width=32", "geometry.holdup=3",
+                      "geometry.angle_deg=25", "initial.speed=0.5", "contact.stiffness=2e4",
+                      "run.threads=" + std::to_string(threads)});
+}
+
+dem::Simulation make(const dem::Scene& s) {
+  return dem::Simulation(s, dem::derive_contacts(s), dem::make_initial_packing(s));
+}
+
+using PairKey = std::tuple<std::int64_t, std::int64_t, std::int32_t, std::int32_t>;
+
+/// Every listed pair by the ids of its grains (lower id first, images and spring seen from it).
+std::map<PairKey, dem::Vec3> springs(const dem::EngineState& s) {
+  std::map<PairKey, dem::Vec3> out;
+  const auto& p = s.particles;
+  const auto& nl = s.list;
+  for (std::size_t i = 0; i + 1 < nl.offsets.size(); ++i)
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+      const auto& en = nl.entries[e];
+      const dem::Vec3 h = nl.history[e];
+      if (p.id[i] < p.id[en.j])
+        out[{p.id[i], p.id[en.j], en.kx, en.ky}] = h;
+      else
+        out[{p.id[en.j], p.id[i], -en.kx, -en.ky}] = -h;
+    }
+  return out;
+}
+
+bool same_bits(const std::vector<dem::Vec3>& a, const std::vector<dem::Vec3>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(dem::Vec3)) == 0;
+}
+
+std::map<std::int64_t, std::size_t> index_of(const dem::Particles& p) {
+  std::map<std::int64_t, std::size_t> m;
+  for (std::size_t i = 0; i < p.size(); ++i) m[p.id[i]] = i;
+  return m;
+}
+
+} // namespace
+
+TEST_CASE("a fresh bed of more than 2048 grains is numbered by position, a small one is not",
+          "[dem][order]") {
+  const dem::Scene s = bed();
+  const dem::Particles raw = dem::make_initial_packing(s);
+  REQUIRE(raw.size() >= dem::kSpatialOrderMinGrains);
+  // The packing as made: layer by layer, so a grain's upper neighbours are a layer apart.
+  dem::Particles q = raw;
+  dem::NeighbourList layered;
+  const dem::Periodicity box{s.length, s.width, s.periodic_y};
+  layered.rebuild(q, box, s.skin, true);
+  const double slab = dem::slab_grains(raw.size(), box, 1.0 + s.skin);
+  CHECK(dem::mean_partner_distance(layered) > slab);
+  auto sim = make(s);
+  const double sorted = dem::mean_partner_distance(sim.neighbour_list());
+  INFO("mean partner distance: layered " << dem::mean_partner_distance(layered) << ", by position "
+                                         << sorted << ", slab " << slab);
+  CHECK(sorted < 0.5 * slab);
+  CHECK(sim.particles().id != raw.id); // renumbered ...
+  auto ids = sim.particles().id;
+  std::sort(ids.begin(), ids.end());
+  CHECK(ids == raw.id); // ... a permutation of the same grains
+
+  const dem::Scene small = test::scene(test::small_box(6, 3.0, 0));
+  const dem::Particles few = dem::make_initial_packing(small);
+  REQUIRE(few.size() < dem::kSpatialOrderMinGrains);
+  auto sim_small = make(small);
+  CHECK(sim_small.particles().id == few.id);
+}
+
+TEST_CASE("renumbering keeps every grain's data and every spring, and the run goes on the same",
+          "[dem][order]") {
+  const dem::Scene s = bed();
+  auto sim = make(s);
+  sim.run(3000); // flowing: sliding and sticking contacts, grains on the base and the walls
+  const dem::EngineState before = sim.save_state();
+  dem::EngineState after = before;
+  // Numbered along y instead of x (a box as wide as three lengths): nearly every grain and
+  // most pairs change hands.
+  dem::spatial_order(after, dem::Periodicity{s.length, 3 * s.length, s.periodic_y}, s.skin);
+  const auto &p0 = before.particles, &p1 = after.particles;
+  REQUIRE(p0.size() == p1.size());
+  const auto at = index_of(p1);
+  std::size_t moved = 0, walls = 0;
+  for (std::size_t i = 0; i < p0.size(); ++i) {
+    const std::size_t k = at.at(p0.id[i]);
+    moved += k != i;
+    CHECK(p1.x[k].x == p0.x[i].x);
+    CHECK(p1.x[k].z == p0.x[i].z);
+    CHECK(p1.v[k].y == p0.v[i].y);
+    CHECK(p1.w[k].x == p0.w[i].x);
+    CHECK(p1.f[k].z == p0.f[i].z);
+    CHECK(p1.r[k] == p0.r[i]);
+    CHECK(p1.inv_i[k] == p0.inv_i[i]);
+    CHECK(p1.img_x[k] == p0.img_x[i]);
+    CHECK(after.list.x_at_rebuild[k].y == before.list.x_at_rebuild[i].y);
+    for (int w = 0; w < 3; ++w) {
+      CHECK(after.wall_history[w][k].x == before.wall_history[w][i].x);
+      walls += norm2(before.wall_history[w][i]) > 0;
+    }
+  }
+  CHECK(moved > p0.size() / 2);
+  CHECK(walls > 20);
+  // The same pairs with the same springs; many now owned by the other grain.
+  const auto s0 = springs(before), s1 = springs(after);
+  REQUIRE(s0.size() == before.list.entries.size()); // no pair listed twice
+  CHECK(s1.size() == s0.size());
+  std::size_t loaded = 0, same = 0;
+  for (const auto& [key, h] : s0) {
+    const auto it = s1.find(key);
+    REQUIRE(it != s1.end());
+    same += it->second.x == h.x && it->second.y == h.y && it->second.z == h.z;
+    loaded += norm2(h) > 0;
+  }
+  CHECK(same == s0.size());
+  CHECK(loaded > 50); // 107 when written: the bed is still settling into its flow
+  // Each grain still lists partners above it, in the list's order.
+  for (std::size_t i = 0; i + 1 < after.list.offsets.size(); ++i)
+    for (std::uint32_t e = after.list.offsets[i]; e < after.list.offsets[i + 1]; ++e)
+      REQUIRE(after.list.entries[e].j > i);
+
+  // Both states step on alike: only the order of each force's sum differs (round-off), so
+  // after 300 steps the grains agree far below any physical scale; a lost spring or a wrong
+  // sign would show at 1e-4 and above.
+  auto a = make(s), b = make(s);
+  a.load_state(before);
+  b.load_state(after);
+  a.run(300);
+  b.run(300);
+  const auto bi = index_of(b.particles());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.particles().size(); ++i) {
+    const std::size_t k = bi.at(a.particles().id[i]);
+    worst = std::max({worst, norm(a.particles().x[i] - b.particles().x[k]),
+                      norm(a.particles().v[i] - b.particles().v[k]),
+                      norm(a.particles().w[i] - b.particles().w[k])});
+  }
+  INFO("largest difference after 300 steps: " << worst);
+  CHECK(worst < 1e-9);
+}
+
+TEST_CASE("a renumbered run repeats itself, resumed or not, on any number of threads",
+          "[dem][order][determinism]") {
+  auto straight = make(bed(1)), two = make(bed(2));
+  straight.run(1200);
+  two.run(1200);
+  auto first = make(bed(1));
+  first.run(500);
+  auto resumed = make(bed(1));
+  resumed.load_state(first.save_state());
+  resumed.run(700);
+  CHECK(same_bits(straight.particles().x, resumed.particles().x));
+  CHECK(same_bits(straight.particles().w, resumed.particles().w));
+  CHECK(same_bits(straight.particles().x, two.particles().x));
+  CHECK(same_bits(straight.particles().v, two.particles().v));
+}
