@@ -12,7 +12,7 @@
 #   4. only what a scene calls for: frictionless, no side walls, no / fewer field diagnostics
 #   5. throughput and memory vs N, 1e3 .. 1e6 (a settled 20 x 6.8 cell replicated along x)
 #
-# One command (on an idle machine; ~15 core-minutes, ~11 min elapsed, measured 2026-12-14):
+# One command (on an idle machine; ~17 core-minutes, ~13 min elapsed, measured 2026-12-18):
 #   bench/lammps_compare.sh [BUILD_DIR]
 # Knobs (environment; defaults in brackets):
 #   BUILD [build-bench] CHUTE [$BUILD/chute] NOBUILD [0: build chute, chute_dem, chute_bench]
