@@ -5,7 +5,7 @@
 // Scheduling is in integer steps (series every round(series_interval/dt) steps, and so on), so
 // an interrupted and resumed run takes its measurements on exactly the same steps as one that
 // never stopped; measuring a step (StepTally) changes no force, so the trajectories are equal
-// bit for bit (serial; with threads the reduction order is fixed too for a given thread count).
+// bit for bit, on any number of threads (the force loop sums every force in one fixed order).
 #include "chute/dem/run_driver.hpp"
 
 #include <fcntl.h>
