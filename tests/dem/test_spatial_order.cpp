@@ -78,6 +78,13 @@ TEST_CASE("a fresh bed of more than 2048 grains is numbered by position, a small
   std::sort(ids.begin(), ids.end());
   CHECK(ids == raw.id); // ... a permutation of the same grains
 
+  // Renumbering is due on a decayed order and not right after one.
+  CHECK_FALSE(dem::spatial_order_due(sim.save_state(), box, s.skin));
+  dem::EngineState decayed = sim.save_state();
+  decayed.list = layered;
+  decayed.particles = q;
+  CHECK(dem::spatial_order_due(decayed, box, s.skin));
+
   const dem::Scene small = test::scene(test::small_box(6, 3.0, 0));
   const dem::Particles few = dem::make_initial_packing(small);
   REQUIRE(few.size() < dem::kSpatialOrderMinGrains);
