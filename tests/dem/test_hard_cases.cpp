@@ -1,6 +1,6 @@
 // Hard cases stay numerically stable.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 
@@ -119,8 +119,8 @@ TEST_CASE("a small channel at 50 deg with grains launched at up to 20 sqrt(gD) s
   // Energy bound: the launch energy plus what gravity can give over 5 time units of free fall.
   const double m = static_cast<double>(q.size());
   const double bound = e_start + m * 0.5 * std::pow(20.0 + 5.0, 2);
-  WARN("largest overlap " << max_overlap << " D, largest kinetic energy " << max_ke
-                          << " (start " << e_start << ")");
+  WARN("largest overlap " << max_overlap << " D, largest kinetic energy " << max_ke << " (start "
+                          << e_start << ")");
   CHECK(finite);
   CHECK(inside);
   CHECK(max_ke < bound);
