@@ -143,6 +143,11 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
     reference_forces<Tangential, SideWalls>(s, pair, wall, box, g, c.dt, pairs, walls);
   };
   engine_forces(engine, engine.list.rebuild_count);
+  // The engine's own stepping (Simulation::step: its drift bounds and rebuild checks, its
+  // integration loops over the threads' ranges) from this state must follow the plain
+  // integrator too.
+  dem::Simulation stepped(scene, c, dem::make_initial_packing(scene));
+  stepped.load_state(engine);
   dem::ThreadWork work_m; // it remembers which contacts were touching: one per state
   work_m.prepare(measured.list, measured.particles.size(), threads);
   dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work_m};
@@ -173,6 +178,11 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
                                         rebuilds_ref);
   }
   CHECK(out.rebuilds == rebuilds_ref);
+  stepped.run(more);
+  count(stepped.particles().x, reference.particles.x);
+  count(stepped.particles().v, reference.particles.v);
+  count(stepped.particles().w, reference.particles.w);
+  count(stepped.particles().f, reference.particles.f);
   count_state(engine, reference);
   count(engine.particles.x, reference.particles.x);
   count(engine.particles.v, reference.particles.v);
