@@ -99,9 +99,11 @@ TEST_CASE("renumbering keeps every grain's data and every spring, and the run go
   sim.run(3000); // flowing: sliding and sticking contacts, grains on the base and the walls
   const dem::EngineState before = sim.save_state();
   dem::EngineState after = before;
-  // Numbered along y instead of x (a box as wide as three lengths): nearly every grain and
-  // most pairs change hands.
-  dem::spatial_order(after, dem::Periodicity{s.length, 3 * s.length, s.periodic_y}, s.skin);
+  // Numbered along x instead of y (the order of a box three widths long): nearly every grain
+  // and most pairs change hands, and for this box the order is decayed.
+  dem::spatial_order(after, dem::Periodicity{3 * s.width, s.width, s.periodic_y}, s.skin);
+  const dem::Periodicity box{s.length, s.width, s.periodic_y};
+  REQUIRE(dem::spatial_order_due(after, box, s.skin));
   const auto &p0 = before.particles, &p1 = after.particles;
   REQUIRE(p0.size() == p1.size());
   const auto at = index_of(p1);
@@ -145,12 +147,17 @@ TEST_CASE("renumbering keeps every grain's data and every spring, and the run go
 
   // Both states step on alike: only the order of each force's sum differs (round-off), so
   // after 300 steps the grains agree far below any physical scale; a lost spring or a wrong
-  // sign would show at 1e-4 and above.
+  // sign would show at 1e-4 and above. The decayed one is renumbered again at its first list
+  // rebuild, inside a step (springs carried through the renumbering and the rebuild).
   auto a = make(s), b = make(s);
   a.load_state(before);
   b.load_state(after);
+  const std::uint64_t rebuilds = after.list.rebuild_count;
   a.run(300);
   b.run(300);
+  REQUIRE(b.neighbour_list().rebuild_count > rebuilds);
+  CHECK(b.particles().id != after.particles.id);                    // renumbered mid-run ...
+  CHECK_FALSE(dem::spatial_order_due(b.save_state(), box, s.skin)); // ... back in order
   const auto bi = index_of(b.particles());
   double worst = 0;
   for (std::size_t i = 0; i < a.particles().size(); ++i) {
