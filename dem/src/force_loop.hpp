@@ -52,13 +52,13 @@ struct ContactBatch {
 /// whatever the threads: gravity, its walls (base, y = 0, y = W), its own pairs, then the
 /// reactions of the pairs that list it as partner, the pairs taken from the last list entry
 /// down. One thread gets that order by running blocks of grains from the last down and adding
-/// each reaction as it is made. Threads take contiguous ranges of
-/// blocks and do the same within their range; a reaction onto a grain beyond the range waits in
-/// its list entry's slot, and after one barrier each thread gathers, for its grains, the
-/// reactions from below its range, which in the fixed order come last. So every thread count,
-/// and every cut of the ranges, gives the serial run's bits. The cut is therefore free to follow
-/// the measured speed of each thread (a vCPU of a shared machine may run 30 % slower for a
-/// while): rebalance() moves it after every evaluation, and no result depends on it.
+/// each reaction as it is made. Threads take contiguous ranges of blocks and do the same within
+/// their range; a reaction onto a grain beyond the range is kept in the thread's list, in the
+/// order made, and after one barrier each thread adds, for its grains, the reactions kept by
+/// the threads below it, which in the fixed order come last. So every thread count, and every
+/// cut of the ranges, gives the serial run's bits. The cut is therefore free to follow the
+/// measured speed of each thread (a vCPU of a shared machine may run 30 % slower for a while):
+/// rebalance() moves it after every evaluation, and no result depends on it.
 struct ThreadWork {
   int threads = 1;
   std::vector<std::size_t> blocks; ///< block bounds: block b is grains [blocks[b], blocks[b+1])
@@ -78,8 +78,8 @@ struct ThreadWork {
   /// Which list entries, and which walls of each grain (bit w), were touching when the forces
   /// of this state were last evaluated: a history is non-zero only there, so only contacts
   /// that just ended need their spring reset (a few stores, not one per entry apart).
-  /// prepare() marks everything as touching, so the first
-  /// evaluation after a rebuild or a loaded state resets every spring that is apart.
+  /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
+  /// loaded state resets every spring that is apart.
   std::vector<std::uint8_t> entry_touching, wall_touching;
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
