@@ -146,6 +146,13 @@ struct ThreadWork {
   /// finds its grains' positions, velocities and forces in its own cache.
   std::size_t first_grain(int k) const noexcept { return blocks[cut[k]]; }
   std::size_t end_grain(int k) const noexcept { return blocks[cut[k + 1]]; }
+  /// f(i) for the grains of the ranges thread tid of got takes (all of them when OpenMP gave
+  /// fewer threads than asked for, the first ones take the missing ranges).
+  template <class F>
+  void for_grains_of(int tid, int got, F&& f) const {
+    for (int k = tid; k < threads; k += got)
+      for (std::size_t i = first_grain(k), end = end_grain(k); i < end; ++i) f(i);
+  }
 };
 
 // The passes stay separate functions (called once per block, so the calls cost nothing) so a
@@ -252,7 +259,7 @@ private:
   /// outcome: a mispredicted branch per entry cost more than the contact law); load them into
   /// lanes; evaluate the law over all lanes at once; add each grain's own terms; then the
   /// reactions onto the partners: added at once below `hi` (the end of this thread's range),
-  /// kept in the entries' slots beyond it.
+  /// kept in `kept` beyond it.
   template <bool Measure>
   void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t hi,
              std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,

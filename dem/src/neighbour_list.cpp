@@ -23,13 +23,13 @@ struct CellGrid {
   }
 };
 
-bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
-  if (a.j != b.j) return a.j < b.j;
-  if (a.kx != b.kx) return a.kx < b.kx;
-  return a.ky < b.ky;
-}
-
 } // namespace
+
+double NeighbourList::cell_size(const Particles& p, double skin) noexcept {
+  double rmax = 0.0;
+  for (double r : p.r) rmax = std::max(rmax, r);
+  return 2.0 * rmax + skin;
+}
 
 bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcept {
   if (x_at_rebuild.size() != p.size()) return true;
@@ -96,9 +96,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
       }
     }
   }
-  double rmax = 0.0;
-  for (double r : p.r) rmax = std::max(rmax, r);
-  const double cell = 2.0 * rmax + skin;
+  const double cell = cell_size(p, skin);
   CellGrid g;
   g.periodic_y = box.periodic_y;
   g.nx = std::max(1, static_cast<int>(std::floor(box.length / cell)));

@@ -74,29 +74,27 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
 #pragma omp parallel num_threads(nt) if (nt > 1) reduction(min : lo) reduction(max : hi, yz2)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
-      for (int k = tid; k < nt; k += got)
-        for (std::size_t i = work.first_grain(k), end = work.end_grain(k); i < end; ++i) {
-          p.v[i] += (h * p.inv_m[i]) * p.f[i];
-          if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
-          p.x[i] += dt * p.v[i];
-          if (bounds) {
-            const Vec3 d = p.x[i] - x0[i];
-            lo = std::min(lo, d.x);
-            hi = std::max(hi, d.x);
-            yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
-          }
+      work.for_grains_of(tid, got, [&](std::size_t i) {
+        p.v[i] += (h * p.inv_m[i]) * p.f[i];
+        if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+        p.x[i] += dt * p.v[i];
+        if (bounds) {
+          const Vec3 d = p.x[i] - x0[i];
+          lo = std::min(lo, d.x);
+          hi = std::max(hi, d.x);
+          yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
         }
+      });
     }
   };
   const auto second_half = [&]<bool Spin>() {
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
-      for (int k = tid; k < nt; k += got)
-        for (std::size_t i = work.first_grain(k), end = work.end_grain(k); i < end; ++i) {
-          p.v[i] += (h * p.inv_m[i]) * p.f[i];
-          if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
-        }
+      work.for_grains_of(tid, got, [&](std::size_t i) {
+        p.v[i] += (h * p.inv_m[i]) * p.f[i];
+        if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+      });
     }
   };
   if (rotation_)

@@ -3,18 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <tuple>
 
 #include "chute/dem/simulation.hpp"
 
 namespace chute::dem {
 namespace {
-
-double max_radius(const Particles& p) noexcept {
-  double r = 0.0;
-  for (double x : p.r) r = std::max(r, x);
-  return r;
-}
 
 template <class T>
 void permute(std::vector<T>& v, const std::vector<std::uint32_t>& old_of) {
@@ -22,10 +15,6 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& old_of) {
   std::vector<T> out(v.size());
   for (std::size_t k = 0; k < old_of.size(); ++k) out[k] = v[old_of[k]];
   v.swap(out);
-}
-
-bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
-  return std::tie(a.j, a.kx, a.ky) < std::tie(b.j, b.kx, b.ky); // the list's own order
 }
 
 } // namespace
@@ -48,14 +37,14 @@ bool spatial_order_due(const EngineState& s, const Periodicity& box, double skin
   const std::size_t n = s.particles.size();
   if (n < kSpatialOrderMinGrains) return false;
   if (s.list.offsets.size() != n + 1) return true; // no list yet: the first rebuild
-  const double cell = 2.0 * max_radius(s.particles) + skin;
+  const double cell = NeighbourList::cell_size(s.particles, skin);
   return mean_partner_distance(s.list) > slab_grains(n, box, cell);
 }
 
 void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   Particles& p = s.particles;
   const std::size_t n = p.size();
-  const double cell = 2.0 * max_radius(p) + skin;
+  const double cell = NeighbourList::cell_size(p, skin);
   const bool x_major = box.length >= box.width;
   // Cells as the list makes them (positions may sit a little outside the box between
   // rebuilds: floor, no wrap, is enough for an order).

@@ -24,6 +24,14 @@ struct PairEntry {
 };
 static_assert(sizeof(PairEntry) == 12);
 
+/// The order of one grain's entries: by partner, then image (the key that carries a spring
+/// across rebuilds).
+inline bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
+  if (a.j != b.j) return a.j < b.j;
+  if (a.kx != b.kx) return a.kx < b.kx;
+  return a.ky < b.ky;
+}
+
 struct Periodicity {
   double length = 0; ///< period in x
   double width = 0;  ///< period in y (when periodic_y) or wall distance
@@ -44,6 +52,9 @@ public:
   /// test from bounds gathered during the drift. When it fails, needs_rebuild() decides, so the
   /// rebuild steps are exactly those of needs_rebuild() alone.
   bool surely_within_skin(double lo, double hi, double yz2) const noexcept;
+
+  /// The side of the list's cells: the largest cut-off, 2 r_max + skin.
+  static double cell_size(const Particles& p, double skin) noexcept;
 
   std::vector<std::uint32_t> offsets; ///< entries of grain i: [offsets[i], offsets[i+1])
   std::vector<PairEntry> entries;
