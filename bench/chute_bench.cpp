@@ -120,7 +120,7 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
              std::uint64_t reps, std::uint64_t steps, std::uint64_t rebuilds,
              double run_cpu_seconds) {
   EngineState st = sim.save_state();
-  auto loop = make_force_loop(scene, c);
+  auto loop = make_force_loop(scene, c, uniform_grain(st.particles));
   const int nt = sim.threads();
   const std::size_t n = st.particles.size();
   const Periodicity box = sim.box();

@@ -1,12 +1,15 @@
 #pragma once
 // The force loop, compiled once per combination of effects. A variant without tangential
-// history stores none and computes no torques; a variant without side walls has no wall code.
-// Selection happens once at setup (force_loop_registry.cpp); nothing checks flags per contact.
+// history stores none and computes no torques; a variant without side walls has no wall code;
+// a variant for a bed of one grain size loads no radii or masses. Selection happens once at
+// setup (force_loop_registry.cpp); nothing checks flags per contact.
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "chute/dem/contact/contact_law.hpp"
@@ -187,14 +190,19 @@ public:
   virtual bool has_torque() const noexcept = 0;
 };
 
-template <class Tangential, bool SideWalls>
+/// `Uniform`: every grain has the radius and mass of `grain` (uniform_grain()), so the loop
+/// computes with those constants instead of loading r_i, r_j, m_i, m_j per contact, takes one
+/// torque per pair (R_i = R_j), and needs no reduced-mass division. The constants are the very
+/// values the loads would give, so the trajectories are the per-grain loop's, bit for bit.
+template <class Tangential, bool SideWalls, bool Uniform>
 class ForceLoopImpl final : public ForceLoop {
 public:
   ForceLoopImpl(const ContactLaw<Tangential>& pair, const ContactLaw<Tangential>& wall,
-                const char* name)
-      : pair_(pair), wall_(wall), name_(name) {}
+                const UniformGrain& grain, std::string name)
+      : pair_(pair), wall_(wall), r_(grain.r), m_(grain.m), rs_(grain.r + grain.r),
+        m_pair_(grain.m * grain.m / (grain.m + grain.m)), name_(std::move(name)) {}
 
-  const char* name() const noexcept override { return name_; }
+  const char* name() const noexcept override { return name_.c_str(); }
   bool has_history() const noexcept override { return Tangential::kHasHistory; }
   bool has_torque() const noexcept override { return Tangential::kHasTorque; }
 
@@ -284,7 +292,7 @@ private:
     evaluate_pairs<Measure>(pb, n, ctx.dt);
     evaluate_walls<Measure>(wb, m, ctx.dt);
     for (std::size_t i = i0; i < i1; ++i) {
-      F[i] = p.m[i] * ctx.gravity;
+      F[i] = (Uniform ? m_ : p.m[i]) * ctx.gravity;
       T[i] = Vec3{};
     }
     for (std::size_t k = 0; k < m; ++k)
@@ -295,8 +303,10 @@ private:
   using C = ContactBatch;
 
   /// The image of j that entry `en` interacts through. One function for the filter, the lanes
-  /// and the contact records: the lanes' geometry must have the filter's bits.
+  /// and the contact records: the lanes' geometry must have the filter's bits. Between side
+  /// walls y is not periodic and sy is 0: adding 0 W would change no bit of the distance.
   static Vec3 image(const Vec3& xj, const PairEntry& en, double L, double W) noexcept {
+    if constexpr (SideWalls) return {xj.x + en.sx * L, xj.y, xj.z};
     return {xj.x + en.sx * L, xj.y + en.sy * W, xj.z};
   }
 
@@ -315,10 +325,10 @@ private:
   /// walls while the grains' positions are at hand: bit w of `near` is set if some grain of the
   /// block touches wall w or touched it at the last evaluation (its spring needs a reset), so
   /// the wall pass skips the walls of blocks far from them (most blocks, for every wall).
-  CHUTE_PASS static std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                           std::uint8_t* was, const std::uint8_t* wall_was,
-                                           unsigned& near, std::size_t i0, std::size_t i1, double L,
-                                           double W) noexcept {
+  CHUTE_PASS std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
+                                    std::uint8_t* was, const std::uint8_t* wall_was,
+                                    unsigned& near, std::size_t i0, std::size_t i1, double L,
+                                    double W) const noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
     std::uint32_t* const entry = b.entry.data();
@@ -333,7 +343,7 @@ private:
     unsigned wall_bits = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 xi = X[i];
-      const double ri = R[i];
+      const double ri = Uniform ? r_ : R[i];
       for (int w = 0; w < kWalls; ++w) // the walls' own test (NaN counts as touching)
         wall_bits |= unsigned(!(wall_overlap(w, xi, ri, W) <= 0.0)) << w;
       if constexpr (Tangential::kHasHistory) wall_bits |= wall_was[i];
@@ -342,7 +352,7 @@ private:
         const PairEntry en = E[e];
         const std::uint32_t j = en.j;
         const Vec3 d = xi - image(X[j], en, L, W);
-        const double rs = ri + R[j];
+        const double rs = Uniform ? rs_ : ri + R[j];
         const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
         // The lane's geometry is kept (pass 1b would compute the same bits again).
         entry[n] = e, gi[n] = std::uint32_t(i), gj[n] = j;
@@ -364,8 +374,8 @@ private:
   }
 
   /// Pass 1b: the bodies' data of the n touching lanes (their geometry is pass 1's).
-  CHUTE_PASS static void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
-                                    std::size_t n) noexcept {
+  CHUTE_PASS void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
+                             std::size_t n) const noexcept {
     const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
                                *const gj = b.gj.data();
     double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
@@ -378,11 +388,11 @@ private:
     const Vec3* const H = nl.history.data();
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = gi[k], j = gj[k];
-      ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
+      if constexpr (!Uniform) ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
       const Vec3 v = V[i] - V[j];
       vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = R[i] * Om[i] + R[j] * Om[j];
+        const Vec3 a = (Uniform ? r_ : R[i]) * Om[i] + (Uniform ? r_ : R[j]) * Om[j];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
@@ -392,21 +402,23 @@ private:
     }
   }
 
+
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
   /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
   /// the same law with its own constants. Walls not in `near` (pass 1) have nothing to do.
-  CHUTE_PASS static std::size_t find_walls(const Particles& p,
-                                           std::array<std::vector<Vec3>, 3>& history,
-                                           ContactBatch& b, std::uint8_t* was, unsigned near,
-                                           std::size_t i0, std::size_t i1, double W) noexcept {
+  CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
+                                    ContactBatch& b, std::uint8_t* was, unsigned near,
+                                    std::size_t i0, std::size_t i1, double W) const noexcept {
     std::uint32_t* const wall = b.entry.data();
     std::uint32_t* const gi = b.gi.data();
     double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
-    const auto overlap = [&](int w, std::size_t i) { return wall_overlap(w, X[i], R[i], W); };
+    const auto overlap = [&](int w, std::size_t i) {
+      return wall_overlap(w, X[i], Uniform ? r_ : R[i], W);
+    };
     std::size_t m = 0;
     for (int w = 0; w < kWalls; ++w) {
       if (!(near >> w & 1u)) continue;
@@ -432,10 +444,10 @@ private:
       delta[k] = overlap(w, i);
       nx[k] = 0.0, ny[k] = w == kWallLow ? 1.0 : w == kWallHigh ? -1.0 : 0.0;
       nz[k] = w == kBase ? 1.0 : 0.0;
-      ri[k] = R[i], mi[k] = M[i];
+      if constexpr (!Uniform) ri[k] = R[i], mi[k] = M[i];
       vx[k] = V[i].x, vy[k] = V[i].y, vz[k] = V[i].z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = R[i] * Om[i];
+        const Vec3 a = (Uniform ? r_ : R[i]) * Om[i];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
@@ -460,8 +472,10 @@ private:
       const Vec3 d{dx[k], dy[k], dz[k]};
       const double dist = std::sqrt(norm2(d));
       const Vec3 nrm = (1.0 / dist) * d;
-      const double delta = (ri[k] + rj[k]) - dist;
-      lane<Measure>(pair_, b, k, nrm, delta, mi[k] * mj[k] / (mi[k] + mj[k]), dt);
+      const double delta = (Uniform ? rs_ : ri[k] + rj[k]) - dist;
+      const double m_eff = Uniform ? m_pair_ : mi[k] * mj[k] / (mi[k] + mj[k]);
+      lane<Measure, !Uniform>(pair_, b, k, nrm, delta, m_eff, Uniform ? r_ : ri[k],
+                              Uniform ? r_ : rj[k], dt);
     }
   }
 
@@ -470,15 +484,20 @@ private:
   CHUTE_LAW_PASS void evaluate_walls(ContactBatch& b, std::size_t m, double dt) const noexcept {
     const double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const double *const delta = b.col(C::kOverlap), *const mi = b.col(C::kMi);
+    const double *const ri = b.col(C::kRi);
 #pragma GCC ivdep
     for (std::size_t k = 0; k < m; ++k)
-      lane<Measure>(wall_, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k], mi[k], dt);
+      lane<Measure, false>(wall_, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k],
+                           Uniform ? m_ : mi[k], Uniform ? r_ : ri[k], 0.0, dt);
   }
 
   /// One lane of pass 2: relative velocity at the contact point, the law, and what pass 3 adds.
-  template <bool Measure>
+  /// `TorqueJ`: j's torque differs from i's (pairs of two sizes); else pass 3 gives j i's (equal
+  /// radii) or nothing (a wall).
+  template <bool Measure, bool TorqueJ>
   CHUTE_INLINE static void lane(const ContactLaw<Tangential>& law, ContactBatch& b, std::size_t k,
-                                const Vec3& nrm, double delta, double m_eff, double dt) noexcept {
+                                const Vec3& nrm, double delta, double m_eff, double r_i,
+                                [[maybe_unused]] double r_j, double dt) noexcept {
     Vec3 v_rel{b.col(C::kVx)[k], b.col(C::kVy)[k], b.col(C::kVz)[k]};
     // The spin term is tangential: a variant without torques (spins never change) skips it.
     if constexpr (Tangential::kHasTorque)
@@ -494,9 +513,12 @@ private:
       b.col(C::kHx)[k] = xi.x, b.col(C::kHy)[k] = xi.y, b.col(C::kHz)[k] = xi.z;
     if constexpr (Tangential::kHasTorque) {
       const Vec3 tq = cross(nrm, cf.tangential);
-      const Vec3 t_i = b.col(C::kRi)[k] * tq, t_j = b.col(C::kRj)[k] * tq;
+      const Vec3 t_i = r_i * tq;
       b.col(C::kTix)[k] = t_i.x, b.col(C::kTiy)[k] = t_i.y, b.col(C::kTiz)[k] = t_i.z;
-      b.col(C::kTjx)[k] = t_j.x, b.col(C::kTjy)[k] = t_j.y, b.col(C::kTjz)[k] = t_j.z;
+      if constexpr (TorqueJ) {
+        const Vec3 t_j = r_j * tq;
+        b.col(C::kTjx)[k] = t_j.x, b.col(C::kTjy)[k] = t_j.y, b.col(C::kTjz)[k] = t_j.z;
+      }
     }
     if constexpr (Measure) {
       b.col(C::kDelta)[k] = delta;
@@ -524,18 +546,20 @@ private:
   /// has its own terms before any reaction reaches it (reactions come from lower grains), and
   /// receives them from the highest grain down: the fixed order.
   template <bool Measure>
-  CHUTE_PASS static void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                       std::size_t n, std::size_t hi, Vec3* F, Vec3* T,
-                                       std::vector<ThreadWork::Reaction>& kept, Partial* part,
-                                       std::vector<ContactRecord>* records, double L, double W) {
+  CHUTE_PASS void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
+                                std::size_t n, std::size_t hi, Vec3* F, Vec3* T,
+                                std::vector<ThreadWork::Reaction>& kept, Partial* part,
+                                std::vector<ContactRecord>* records, double L, double W) {
     const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
                                *const gj = b.gj.data();
     Vec3* const H = nl.history.data();
     const double *const fx = b.col(C::kFx), *const fy = b.col(C::kFy), *const fz = b.col(C::kFz);
     const double *const tix = b.col(C::kTix), *const tiy = b.col(C::kTiy),
                         *const tiz = b.col(C::kTiz);
-    const double *const tjx = b.col(C::kTjx), *const tjy = b.col(C::kTjy),
-                        *const tjz = b.col(C::kTjz);
+    // Equal radii: j's torque is i's (lane()).
+    const double *const tjx = b.col(Uniform ? C::kTix : C::kTjx),
+                        *const tjy = b.col(Uniform ? C::kTiy : C::kTjy),
+                        *const tjz = b.col(Uniform ? C::kTiz : C::kTjz);
     const double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
     for (std::size_t k = n; k-- > 0;) {
       const std::uint32_t e = entry[k], j = gj[k];
@@ -560,6 +584,8 @@ private:
       }
     }
   }
+
+
 
   /// After the barrier, thread k: grains [lo, hi) take the reactions kept for them by the
   /// threads below, which in the fixed order come after all others: thread k - 1's first (its
@@ -599,10 +625,13 @@ private:
   }
 
   ContactLaw<Tangential> pair_, wall_;
-  const char* name_;
+  double r_, m_, rs_, m_pair_; ///< the uniform grain: r, m, r + r, m m / (m + m)
+  std::string name_;
 };
 
 /// Picks the compiled variant for the scene (the one place that lists them).
-std::unique_ptr<ForceLoop> make_force_loop(const Scene& scene, const DerivedContacts& c);
+/// `grain`: the radius and mass all grains share (uniform_grain()), or none.
+std::unique_ptr<ForceLoop> make_force_loop(const Scene& scene, const DerivedContacts& c,
+                                           const std::optional<UniformGrain>& grain);
 
 } // namespace chute::dem

@@ -21,8 +21,7 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
   box_ = {scene_.length, scene_.width, scene_.periodic_y};
   // Gravity g(sin th, 0, -cos th): x down the slope, z normal to the base.
   gravity_ = {std::sin(scene_.angle), 0.0, -std::cos(scene_.angle)};
-  loop_ = make_force_loop(scene_, contacts_);
-  rotation_ = loop_->has_torque();
+  select_force_loop();
   threads_ = scene_.threads > 0 ? scene_.threads : omp_get_max_threads();
   const std::size_t n = state_.particles.size();
   if (loop_->has_history())
@@ -33,6 +32,13 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
 }
 
 Simulation::~Simulation() = default;
+
+void Simulation::select_force_loop() {
+  grain_ = uniform_grain(state_.particles);
+  loop_ = make_force_loop(scene_, contacts_, grain_);
+  rotation_ = loop_->has_torque();
+  if (scene_.force_loop == "general") grain_.reset(); // the integrator's general path too
+}
 
 std::string Simulation::force_loop_name() const {
   return loop_->name();
@@ -70,13 +76,15 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   // of its force-loop range (ThreadWork), whose data are then in its own cache.
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
   const ThreadWork& work = *work_;
-  const auto first_half = [&]<bool Spin>() {
+  // One grain size: 1/m and 1/I are constants (the values every grain holds: the same bits).
+  const double hm = grain_ ? h * grain_->inv_m : 0.0, hw = grain_ ? h * grain_->inv_i : 0.0;
+  const auto first_half = [&]<bool Spin, bool Uniform>() {
 #pragma omp parallel num_threads(nt) if (nt > 1) reduction(min : lo) reduction(max : hi, yz2)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
       work.for_grains_of(tid, got, [&](std::size_t i) {
-        p.v[i] += (h * p.inv_m[i]) * p.f[i];
-        if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+        p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
+        if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
         p.x[i] += dt * p.v[i];
         if (bounds) {
           const Vec3 d = p.x[i] - x0[i];
@@ -87,29 +95,34 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
       });
     }
   };
-  const auto second_half = [&]<bool Spin>() {
+  const auto second_half = [&]<bool Spin, bool Uniform>() {
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
       work.for_grains_of(tid, got, [&](std::size_t i) {
-        p.v[i] += (h * p.inv_m[i]) * p.f[i];
-        if constexpr (Spin) p.w[i] += (h * p.inv_i[i]) * p.t[i];
+        p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
+        if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
       });
     }
   };
-  if (rotation_)
-    first_half.template operator()<true>();
-  else
-    first_half.template operator()<false>();
+  // The four compiled half steps: with or without spins, one grain size or per-grain sizes.
+  const auto half = [&](const auto& pass) {
+    if (rotation_ && grain_)
+      pass.template operator()<true, true>();
+    else if (rotation_)
+      pass.template operator()<true, false>();
+    else if (grain_)
+      pass.template operator()<false, true>();
+    else
+      pass.template operator()<false, false>();
+  };
+  half(first_half);
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
   if (forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt)))
     rebuild_list();
   compute_forces(tally, records);
-  if (rotation_)
-    second_half.template operator()<true>();
-  else
-    second_half.template operator()<false>();
+  half(second_half);
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }
@@ -156,6 +169,7 @@ double Simulation::mean_velocity_x() const noexcept {
 void Simulation::load_state(EngineState s) {
   if (s.particles.size() == 0) throw InputError("checkpoint holds no grains");
   state_ = std::move(s);
+  select_force_loop(); // the loaded grains decide whether they share one size
   if (loop_->has_history())
     for (auto& h : state_.wall_history)
       if (h.size() != state_.particles.size()) h.assign(state_.particles.size(), Vec3{});

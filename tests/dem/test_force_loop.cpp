@@ -112,19 +112,36 @@ void verlet_step(dem::EngineState& s, const dem::Periodicity& box, double skin, 
 /// loop (unmeasured and measured) and with the reference, then steps both on for `more` steps
 /// (contacts end and begin: the reset of ended springs is exercised); counts the vectors whose
 /// bits differ (forces, torques, springs; positions, velocities and spins after stepping).
-template <class Tangential, bool SideWalls>
+/// `Uniform`: the loop for one grain size (on a bed of one size); else the loop that reads sizes
+/// per grain, on a bed of one size or, with `polydisperse`, of radii 0.4 .. 0.5.
+template <class Tangential, bool SideWalls, bool Uniform = true>
 Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::uint64_t more,
-                int threads = 1) {
+                int threads = 1, bool polydisperse = false) {
   const dem::Scene scene = test::scene(sets);
   const dem::DerivedContacts c = dem::derive_contacts(scene);
-  dem::Simulation sim(scene, c, dem::make_initial_packing(scene));
+  dem::Particles packing = dem::make_initial_packing(scene);
+  if (polydisperse) {
+    dem::Particles q;
+    for (std::size_t i = 0; i < packing.size(); ++i) {
+      const double r = 0.4 + 0.1 * double((i * 37) % 11) / 10.0, m = 8 * r * r * r;
+      q.add(packing.id[i], packing.x[i], r, m, packing.v[i]);
+    }
+    packing = q;
+  }
+  dem::Simulation sim(scene, c, packing);
+  REQUIRE(!(polydisperse && Uniform));
+  REQUIRE(sim.force_loop_name().find(polydisperse ? "sized_grains" : "uniform_grains") !=
+          std::string::npos);
   sim.run(steps);
   dem::ContactLaw<Tangential> pair{c.grain.normal(), {}}, wall{c.wall.normal(), {}};
   if constexpr (Tangential::kHasHistory) {
     pair.tangential = c.grain.tangential();
     wall.tangential = c.wall.tangential();
   }
-  dem::ForceLoopImpl<Tangential, SideWalls> loop(pair, wall, "under test");
+  const std::optional<dem::UniformGrain> grain = dem::uniform_grain(sim.particles());
+  REQUIRE(grain.has_value() == !polydisperse);
+  dem::ForceLoopImpl<Tangential, SideWalls, Uniform> loop(pair, wall, grain.value_or(dem::UniformGrain{}),
+                                                          "under test");
   const dem::Periodicity box = sim.box();
   const dem::Vec3 g = sim.gravity();
 
@@ -227,6 +244,21 @@ TEST_CASE("the lane-batched force loop gives the contact-by-contact loop's bits"
     CHECK(o.pairs > 20); // 47 when written
     CHECK(o.different == 0);
   }
+  SECTION("sizes read per grain, on a bed of one size") {
+    const Outcome o = compare<dem::TangentialSpringCoulomb, true, false>(kChute, 12000, 1500);
+    CHECK(o.pairs > 70);
+    CHECK(o.walls > 20);
+    CHECK(o.different == 0);
+  }
+  SECTION("sizes read per grain, polydisperse bed (radii 0.4 .. 0.5)") {
+    const Outcome o =
+        compare<dem::TangentialSpringCoulomb, true, false>(kChute, 12000, 1500, 1, true);
+    INFO("pairs " << o.pairs << ", walls " << o.walls); // 81 and 15 when written
+    CHECK(o.pairs > 40);
+    CHECK(o.walls > 8);
+    CHECK(o.rebuilds > 0);
+    CHECK(o.different == 0);
+  }
 }
 
 // Threads take blocks as they come free and gather the reactions after a barrier; the order of
@@ -245,4 +277,9 @@ TEST_CASE("any number of threads gives the contact-by-contact loop's bits", "[de
       kChute + std::vector<std::string>{"grain.friction=0", "wall.friction=0"}, 12000, 1500, 2);
   CHECK(o.pairs > 20);
   CHECK(o.different == 0);
+  // Pairs of two sizes give j its own torque: the kept reactions carry it.
+  const Outcome q =
+      compare<dem::TangentialSpringCoulomb, true, false>(kChute, 12000, 1500, 3, true);
+  CHECK(q.pairs > 70);
+  CHECK(q.different == 0);
 }

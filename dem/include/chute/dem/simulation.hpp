@@ -2,10 +2,11 @@
 // The DEM engine of the confined chute: grains between a flat base (z = 0) and two flat side
 // walls (y = 0, W) or periodic in y, periodic in x, open at the top, gravity g(sin th, 0, -cos th).
 // Velocity Verlet with half-step velocities, spin included. The force loop is one compiled
-// variant chosen at setup for the scene's effects (friction/history, side walls).
+// variant chosen at setup for the scene's effects (friction/history, side walls, grain sizes).
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,8 @@ public:
   double dt() const noexcept { return contacts_.dt; }
   std::uint64_t step_count() const noexcept { return state_.step; }
   const Particles& particles() const noexcept { return state_.particles; }
+  /// Positions and velocities may be changed; radii and masses not (the force loop was chosen
+  /// for them: load_state() with new grains instead).
   Particles& particles_mut() noexcept { return state_.particles; }
   const Scene& scene() const noexcept { return scene_; }
   const DerivedContacts& contacts() const noexcept { return contacts_; }
@@ -95,12 +98,14 @@ private:
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
   void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
+  void select_force_loop(); // for the scene's effects and the grains' sizes
   Scene scene_;
   DerivedContacts contacts_;
   EngineState state_;
   Periodicity box_;
   Vec3 gravity_;
   std::unique_ptr<ForceLoop> loop_;
+  std::optional<UniformGrain> grain_; // the size all grains share, when they do
   bool rotation_ = true;
   std::uint64_t forced_rebuild_ = 0;
   int threads_ = 1;
