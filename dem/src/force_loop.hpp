@@ -33,8 +33,13 @@ struct ContactBatch {
   // clang-format on
   std::size_t capacity = 0, stride = 0;
   std::vector<double> data;
-  std::vector<std::uint32_t> entry, gi, gj; ///< list entry (or wall), grains i and j of a lane
-  std::vector<std::uint32_t> apart;         ///< list entries whose contact just ended
+  /// Whose contact a lane is: list entry (or wall) and grains i and j. One record, not three
+  /// columns: pass 1 writes it for every entry through one pointer (registers are short there).
+  struct Lane {
+    std::uint32_t entry, i, j;
+  };
+  std::vector<Lane> lane;
+  std::vector<std::uint32_t> apart; ///< list entries whose contact just ended
 
   void reserve(std::size_t cap) {
     if (cap <= capacity) return;
@@ -43,9 +48,7 @@ struct ContactBatch {
     // loop): skew each by one cache line.
     stride = (cap + 7) / 8 * 8 + 8;
     data.assign(kColumns * stride, 0.0);
-    entry.assign(cap, 0);
-    gi.assign(cap, 0);
-    gj.assign(cap, 0);
+    lane.assign(cap, Lane{});
     apart.assign(cap, 0);
   }
   double* col(Col c) noexcept { return data.data() + c * stride; }
@@ -305,9 +308,15 @@ private:
   /// The image of j that entry `en` interacts through. One function for the filter, the lanes
   /// and the contact records: the lanes' geometry must have the filter's bits. Between side
   /// walls y is not periodic and sy is 0: adding 0 W would change no bit of the distance.
-  static Vec3 image(const Vec3& xj, const PairEntry& en, double L, double W) noexcept {
-    if constexpr (SideWalls) return {xj.x + en.sx * L, xj.y, xj.z};
-    return {xj.x + en.sx * L, xj.y + en.sy * W, xj.z};
+  /// The shifts come from a table, one load instead of a conversion and a product per entry:
+  /// -L, 0 and L are exactly (-1) L, 0 L and 1 L, so the bits are the same.
+  struct Shifts {
+    double x[3], y[3];
+    Shifts(double L, double W) noexcept : x{-L, 0.0, L}, y{-W, 0.0, W} {}
+  };
+  static Vec3 image(const Vec3& xj, const PairEntry& en, const Shifts& s) noexcept {
+    if constexpr (SideWalls) return {xj.x + s.x[en.sx + 1], xj.y, xj.z};
+    return {xj.x + s.x[en.sx + 1], xj.y + s.y[en.sy + 1], xj.z};
   }
 
   /// How far grain (x, r) reaches into wall w (> 0: touching): r - z, r - y and r - (W - y),
@@ -331,19 +340,21 @@ private:
                                     double W) const noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
-    std::uint32_t* const entry = b.entry.data();
-    std::uint32_t *const gi = b.gi.data(), *const gj = b.gj.data();
+    ContactBatch::Lane* const lane = b.lane.data();
     std::uint32_t* const apart = b.apart.data();
     double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
     const Vec3* const X = p.x.data();
     const double* const R = p.r.data();
     const PairEntry* const E = nl.entries.data();
     const std::uint32_t* const off = nl.offsets.data();
+    // Locals, not members: the flag stores could alias *this, and the compiler would reload.
+    const Shifts shifts(L, W);
+    [[maybe_unused]] const double r = r_, rs2 = rs_ * rs_;
     std::size_t n = 0, na = 0;
     unsigned wall_bits = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 xi = X[i];
-      const double ri = Uniform ? r_ : R[i];
+      const double ri = Uniform ? r : R[i];
       for (int w = 0; w < kWalls; ++w) // the walls' own test (NaN counts as touching)
         wall_bits |= unsigned(!(wall_overlap(w, xi, ri, W) <= 0.0)) << w;
       if constexpr (Tangential::kHasHistory) wall_bits |= wall_was[i];
@@ -351,16 +362,16 @@ private:
       for (std::uint32_t e = off[i]; e < e1; ++e) {
         const PairEntry en = E[e];
         const std::uint32_t j = en.j;
-        const Vec3 d = xi - image(X[j], en, L, W);
-        const double rs = Uniform ? rs_ : ri + R[j];
-        const bool touching = !(norm2(d) >= rs * rs); // NaN counts: the tripwire sees it
+        const Vec3 d = xi - image(X[j], en, shifts);
+        [[maybe_unused]] const double rs = Uniform ? 0.0 : ri + R[j];
+        const bool touching = !(norm2(d) >= (Uniform ? rs2 : rs * rs)); // NaN counts: tripwire
         // The lane's geometry is kept (pass 1b would compute the same bits again).
-        entry[n] = e, gi[n] = std::uint32_t(i), gj[n] = j;
+        lane[n] = {e, std::uint32_t(i), j};
         dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
         n += touching;
         if constexpr (Tangential::kHasHistory) {
           apart[na] = e;
-          na += was[e] & !touching;
+          na += was[e] & (touching ^ 1);
           was[e] = touching;
         }
       }
@@ -376,8 +387,7 @@ private:
   /// Pass 1b: the bodies' data of the n touching lanes (their geometry is pass 1's).
   CHUTE_PASS void load_pairs(const Particles& p, const NeighbourList& nl, ContactBatch& b,
                              std::size_t n) const noexcept {
-    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
-                               *const gj = b.gj.data();
+    const ContactBatch::Lane* const lane = b.lane.data();
     double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
     double *const mi = b.col(C::kMi), *const mj = b.col(C::kMj);
     double *const vx = b.col(C::kVx), *const vy = b.col(C::kVy), *const vz = b.col(C::kVz);
@@ -387,7 +397,7 @@ private:
     const double *const R = p.r.data(), *const M = p.m.data();
     const Vec3* const H = nl.history.data();
     for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = gi[k], j = gj[k];
+      const std::size_t i = lane[k].i, j = lane[k].j;
       if constexpr (!Uniform) ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
       const Vec3 v = V[i] - V[j];
       vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
@@ -396,7 +406,7 @@ private:
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
-        const Vec3 h = H[entry[k]];
+        const Vec3 h = H[lane[k].entry];
         hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
       }
     }
@@ -410,8 +420,7 @@ private:
   CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
                                     ContactBatch& b, std::uint8_t* was, unsigned near,
                                     std::size_t i0, std::size_t i1, double W) const noexcept {
-    std::uint32_t* const wall = b.entry.data();
-    std::uint32_t* const gi = b.gi.data();
+    ContactBatch::Lane* const lane = b.lane.data();
     double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
@@ -426,7 +435,7 @@ private:
       [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
       for (std::size_t i = i0; i < i1; ++i) {
         const bool touching = !(overlap(w, i) <= 0.0); // NaN counts, as for pairs
-        wall[m] = std::uint32_t(w), gi[m] = std::uint32_t(i);
+        lane[m] = {std::uint32_t(w), std::uint32_t(i), 0};
         m += touching;
         if constexpr (Tangential::kHasHistory) {
           if ((was[i] & bit) && !touching) h[i] = Vec3{}; // a contact that ended: rare
@@ -439,8 +448,8 @@ private:
     double *const ax = b.col(C::kAx), *const ay = b.col(C::kAy), *const az = b.col(C::kAz);
     double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
     for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = gi[k];
-      const int w = int(wall[k]);
+      const std::size_t i = lane[k].i;
+      const int w = int(lane[k].entry);
       delta[k] = overlap(w, i);
       nx[k] = 0.0, ny[k] = w == kWallLow ? 1.0 : w == kWallHigh ? -1.0 : 0.0;
       nz[k] = w == kBase ? 1.0 : 0.0;
@@ -550,8 +559,7 @@ private:
                                 std::size_t n, std::size_t hi, Vec3* F, Vec3* T,
                                 std::vector<ThreadWork::Reaction>& kept, Partial* part,
                                 std::vector<ContactRecord>* records, double L, double W) {
-    const std::uint32_t *const entry = b.entry.data(), *const gi = b.gi.data(),
-                               *const gj = b.gj.data();
+    const ContactBatch::Lane* const lane = b.lane.data();
     Vec3* const H = nl.history.data();
     const double *const fx = b.col(C::kFx), *const fy = b.col(C::kFy), *const fz = b.col(C::kFz);
     const double *const tix = b.col(C::kTix), *const tiy = b.col(C::kTiy),
@@ -562,8 +570,8 @@ private:
                         *const tjz = b.col(Uniform ? C::kTiz : C::kTjz);
     const double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
     for (std::size_t k = n; k-- > 0;) {
-      const std::uint32_t e = entry[k], j = gj[k];
-      const std::size_t i = gi[k];
+      const std::uint32_t e = lane[k].entry, j = lane[k].j;
+      const std::size_t i = lane[k].i;
       const Vec3 f{fx[k], fy[k], fz[k]};
       F[i] += f;
       if constexpr (Tangential::kHasTorque) T[i] -= Vec3{tix[k], tiy[k], tiz[k]};
@@ -580,7 +588,7 @@ private:
         add_measured(part, b, k);
         if (records)
           records->push_back(
-              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], nl.entries[e], L, W), f});
+              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], nl.entries[e], Shifts(L, W)), f});
       }
     }
   }
@@ -607,8 +615,8 @@ private:
   static void scatter_wall(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
                            ContactBatch& b, std::size_t k, Vec3* F, Vec3* T, Partial* part,
                            std::vector<ContactRecord>* records) noexcept {
-    const std::uint32_t w = b.entry[k];
-    const std::size_t i = b.gi[k];
+    const std::uint32_t w = b.lane[k].entry;
+    const std::size_t i = b.lane[k].i;
     const Vec3 f = get3(b, C::kFx, k);
     F[i] += f;
     if constexpr (Tangential::kHasTorque) T[i] -= get3(b, C::kTix, k);
