@@ -39,7 +39,6 @@ struct ContactBatch {
     std::uint32_t entry, i, j;
   };
   std::vector<Lane> lane;
-  std::vector<std::uint32_t> apart; ///< list entries whose contact just ended
 
   void reserve(std::size_t cap) {
     if (cap <= capacity) return;
@@ -49,7 +48,6 @@ struct ContactBatch {
     stride = (cap + 7) / 8 * 8 + 8;
     data.assign(kColumns * stride, 0.0);
     lane.assign(cap, Lane{});
-    apart.assign(cap, 0);
   }
   double* col(Col c) noexcept { return data.data() + c * stride; }
 };
@@ -341,7 +339,6 @@ private:
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
     ContactBatch::Lane* const lane = b.lane.data();
-    std::uint32_t* const apart = b.apart.data();
     double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
     const Vec3* const X = p.x.data();
     const double* const R = p.r.data();
@@ -350,7 +347,8 @@ private:
     // Locals, not members: the flag stores could alias *this, and the compiler would reload.
     const Shifts shifts(L, W);
     [[maybe_unused]] const double r = r_, rs2 = rs_ * rs_;
-    std::size_t n = 0, na = 0;
+    [[maybe_unused]] Vec3* const H = nl.history.data();
+    std::size_t n = 0;
     unsigned wall_bits = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 xi = X[i];
@@ -370,15 +368,12 @@ private:
         dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
         n += touching;
         if constexpr (Tangential::kHasHistory) {
-          apart[na] = e;
-          na += was[e] & (touching ^ 1);
+          // A contact that just ended: rare, so a branch the predictor gets right.
+          if (was[e] > std::uint8_t(touching)) [[unlikely]]
+            H[e] = Vec3{};
           was[e] = touching;
         }
       }
-    }
-    if constexpr (Tangential::kHasHistory) {
-      Vec3* const H = nl.history.data();
-      for (std::size_t k = 0; k < na; ++k) H[apart[k]] = Vec3{};
     }
     near = wall_bits;
     return n;
