@@ -391,13 +391,14 @@ private:
     const Vec3 *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
     const Vec3* const H = nl.history.data();
+    [[maybe_unused]] const double r = r_; // a local: the column stores could alias *this
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = lane[k].i, j = lane[k].j;
       if constexpr (!Uniform) ri[k] = R[i], rj[k] = R[j], mi[k] = M[i], mj[k] = M[j];
       const Vec3 v = V[i] - V[j];
       vx[k] = v.x, vy[k] = v.y, vz[k] = v.z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = (Uniform ? r_ : R[i]) * Om[i] + (Uniform ? r_ : R[j]) * Om[j];
+        const Vec3 a = (Uniform ? r : R[i]) * Om[i] + (Uniform ? r : R[j]) * Om[j];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
