@@ -472,15 +472,18 @@ private:
     const double *const dx = b.col(C::kDx), *const dy = b.col(C::kDy), *const dz = b.col(C::kDz);
     const double *const ri = b.col(C::kRi), *const rj = b.col(C::kRj);
     const double *const mi = b.col(C::kMi), *const mj = b.col(C::kMj);
+    // Locals: the lanes' stores could alias the members, which would then be read per lane.
+    const ContactLaw<Tangential> law = pair_;
+    [[maybe_unused]] const double r = r_, rs = rs_, m_pair = m_pair_;
 #pragma GCC ivdep
     for (std::size_t k = 0; k < n; ++k) {
       const Vec3 d{dx[k], dy[k], dz[k]};
       const double dist = std::sqrt(norm2(d));
       const Vec3 nrm = (1.0 / dist) * d;
-      const double delta = (Uniform ? rs_ : ri[k] + rj[k]) - dist;
-      const double m_eff = Uniform ? m_pair_ : mi[k] * mj[k] / (mi[k] + mj[k]);
-      lane<Measure, !Uniform>(pair_, b, k, nrm, delta, m_eff, Uniform ? r_ : ri[k],
-                              Uniform ? r_ : rj[k], dt);
+      const double delta = (Uniform ? rs : ri[k] + rj[k]) - dist;
+      const double m_eff = Uniform ? m_pair : mi[k] * mj[k] / (mi[k] + mj[k]);
+      lane<Measure, !Uniform>(law, b, k, nrm, delta, m_eff, Uniform ? r : ri[k],
+                              Uniform ? r : rj[k], dt);
     }
   }
 
@@ -490,10 +493,12 @@ private:
     const double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const double *const delta = b.col(C::kOverlap), *const mi = b.col(C::kMi);
     const double *const ri = b.col(C::kRi);
+    const ContactLaw<Tangential> law = wall_;
+    [[maybe_unused]] const double r = r_, m1 = m_;
 #pragma GCC ivdep
     for (std::size_t k = 0; k < m; ++k)
-      lane<Measure, false>(wall_, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k],
-                           Uniform ? m_ : mi[k], Uniform ? r_ : ri[k], 0.0, dt);
+      lane<Measure, false>(law, b, k, Vec3{nx[k], ny[k], nz[k]}, delta[k], Uniform ? m1 : mi[k],
+                           Uniform ? r : ri[k], 0.0, dt);
   }
 
   /// One lane of pass 2: relative velocity at the contact point, the law, and what pass 3 adds.
