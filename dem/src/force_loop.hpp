@@ -292,8 +292,9 @@ private:
         find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
     evaluate_pairs<Measure>(pb, n, ctx.dt);
     evaluate_walls<Measure>(wb, m, ctx.dt);
+    const Vec3 g = ctx.gravity, mg = m_ * g; // locals: F's stores could alias them
     for (std::size_t i = i0; i < i1; ++i) {
-      F[i] = (Uniform ? m_ : p.m[i]) * ctx.gravity;
+      F[i] = Uniform ? mg : p.m[i] * g;
       T[i] = Vec3{};
     }
     for (std::size_t k = 0; k < m; ++k)
@@ -421,8 +422,9 @@ private:
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const Vec3 *const X = p.x.data(), *const V = p.v.data(), *const Om = p.w.data();
     const double *const R = p.r.data(), *const M = p.m.data();
+    const double r = r_; // a local: the lane stores could alias *this
     const auto overlap = [&](int w, std::size_t i) {
-      return wall_overlap(w, X[i], Uniform ? r_ : R[i], W);
+      return wall_overlap(w, X[i], Uniform ? r : R[i], W);
     };
     std::size_t m = 0;
     for (int w = 0; w < kWalls; ++w) {
@@ -452,7 +454,7 @@ private:
       if constexpr (!Uniform) ri[k] = R[i], mi[k] = M[i];
       vx[k] = V[i].x, vy[k] = V[i].y, vz[k] = V[i].z;
       if constexpr (Tangential::kHasTorque) {
-        const Vec3 a = (Uniform ? r_ : R[i]) * Om[i];
+        const Vec3 a = (Uniform ? r : R[i]) * Om[i];
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
