@@ -24,6 +24,9 @@
 #   VARIANTS [1] DIAG_DURATION [2.0]
 #   SCALE ["1e3 1e4 1e5 1e6"; "" skips the sweep] SCALE_W [6.8] SCALE_STEPS [500] SCALE_LAMMPS [1]
 #   RESULTS [bench/results] WORK [$BUILD/bench-out]
+#   PIN [auto; 0: off] serial timing runs pinned (taskset): both codes of a pair on one CPU, the
+#       CPU alternating with the repetition. On a VM the vCPUs may run at different speeds for
+#       minutes (measured 2026-12-18 here: 1.3x apart), which unpinned would land in the ratio.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-${BUILD:-$ROOT/build-bench}}
@@ -44,6 +47,7 @@ PROFILE=${PROFILE:-1} PROFILE_REPS=${PROFILE_REPS:-50} PERF=${PERF:-auto}
 VARIANTS=${VARIANTS:-1} DIAG_DURATION=${DIAG_DURATION:-2.0}
 SCALE=${SCALE-1e3 1e4 1e5 1e6} SCALE_W=${SCALE_W:-6.8} SCALE_STEPS=${SCALE_STEPS:-500}
 SCALE_LAMMPS=${SCALE_LAMMPS:-1}
+PIN=${PIN:-auto}
 WORK=${WORK:-$BUILD/bench-out$([ "$SMOKE" = 1 ] && echo -smoke || true)}
 if [ "$SMOKE" = 1 ]; then RESULTS=${RESULTS:-$WORK/results}; else RESULTS=${RESULTS:-$ROOT/bench/results}; fi
 mkdir -p "$WORK" "$RESULTS"
@@ -68,6 +72,13 @@ command -v mpirun >/dev/null || need+=(openmpi-bin)
 if [ ${#need[@]} -gt 0 ]; then
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
 fi
+PINCMD="" # taskset prefix of the next timed serial run (pin_to)
+pin_to() { # CPU index (taken modulo the CPUs); PIN=0 or no taskset: no pinning
+  PINCMD=""
+  if [ "$PIN" != 0 ] && command -v taskset >/dev/null && [ "$(nproc --all)" -gt 1 ]; then
+    PINCMD="taskset -c $(($1 % $(nproc --all)))"
+  fi
+}
 MPIRUN=(mpirun --bind-to none)
 [ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
 BENCH=$BUILD/chute_bench
@@ -116,7 +127,7 @@ gz=$(calc "repr(-math.cos(math.radians($THETA)))")
 lammps_run() { # ranks screen-file data steps every rep W [extra lmp args]
   local np=$1 out=$2 data=$3 steps=$4 every=$5 rep=$6 w=$7 cmd=(lmp)
   [ "$np" -gt 1 ] && cmd=("${MPIRUN[@]}" -np "$np" lmp)
-  $NICE /usr/bin/time -v -o "$out.time" "${cmd[@]}" -in "$ROOT/bench/lammps_in.lmp" -log none \
+  $NICE $PINCMD /usr/bin/time -v -o "$out.time" "${cmd[@]}" -in "$ROOT/bench/lammps_in.lmp" -log none \
     -screen "$out" -var data "$data" -var steps "$steps" -var every "$every" -var rep "$rep" \
     -var dt "$(val dt $C)" -var skin 0.2 -var W "$w" -var yb f \
     -var kn "$(val grain_kn $C)" -var kt "$(val grain_kt $C)" -var gn "$(val grain_gamma_n $C)" \
@@ -132,7 +143,7 @@ lmp_cpu() { awk '/% CPU use/{sub("%","",$1); print $1/100; exit}' "$1"; }
 lmp_pair_s() { awk '/^Pair +\|/{print $5; exit}' "$1"; } # avg over ranks
 chute_run() { # out [args...]  (chute_bench run, timed by /usr/bin/time)
   local out=$1; shift
-  $NICE /usr/bin/time -v -o "$out.time" "$BENCH" run "$@" >"$out"
+  $NICE $PINCMD /usr/bin/time -v -o "$out.time" "$BENCH" run "$@" >"$out"
 }
 
 # --- header: machine, date, command, commit ---
@@ -153,6 +164,7 @@ fi
 declare -A PS CPU RSS
 for rep in $(seq "$REPS"); do
   for t in $THREADS; do
+    if [ "$t" = 1 ]; then pin_to $((rep - 1)); else PINCMD=""; fi
     lammps_run "$t" "$WORK/lmp_${t}_$rep.txt" "$DATA" "$STEPS" "$STEPS" 1 "$W"
     PS[lmp_$t]+=" $(lmp_pss "$WORK/lmp_${t}_$rep.txt")"
     CPU[lmp_$t]+=" $(lmp_cpu "$WORK/lmp_${t}_$rep.txt")"
@@ -162,8 +174,11 @@ for rep in $(seq "$REPS"); do
     PS[ratio_$t]+=" $(calc "$(val particle_steps_per_s "$WORK/chute_${t}_$rep.txt") / $(lmp_pss "$WORK/lmp_${t}_$rep.txt")")"
   done
 done
+PINCMD=""
 say ""
 say "## 1. Throughput (N = $N, $STEPS steps from the settled packing; median of $REPS interleaved runs)"
+say ""
+say "Serial pairs: $([ -n "$(pin_to 0; echo "$PINCMD")" ] && echo "chute and LAMMPS of one repetition pinned to the same CPU (taskset), the CPU alternating between repetitions" || echo "not pinned")."
 say ""
 say "| threads / ranks | chute particle-steps/s | LAMMPS particle-steps/s | chute / LAMMPS (per-run pairs) | CPU use chute, LAMMPS | peak RSS chute | peak RSS LAMMPS |"
 say "|---|---|---|---|---|---|---|"
@@ -230,7 +245,9 @@ say "Last step of the throughput runs (rep 1): $(for t in $THREADS; do printf 'c
 
 # --- 3. profile ---
 if [ "$PROFILE" = 1 ]; then
+  pin_to 0
   chute_run "$WORK/profile.txt" "$DATA" "$STEPS" --profile "$PROFILE_REPS" "${SCENE[@]}" run.threads=1
+  PINCMD=""
   P=$WORK/profile.txt; LP=$WORK/lmp_1_1.txt
   lpair=$(awk '$1==s && NF==6{print $5/2}' s="$STEPS" "$LP"); lneigh=$(awk '/^Total # of neighbors/{print $NF; exit}' "$LP")
   lps=$(lmp_pair_s "$LP")
@@ -262,15 +279,19 @@ fi
 # --- 4. only what a scene calls for ---
 if [ "$VARIANTS" = 1 ]; then
   declare -A SP
+  VLIST=(full frictionless periodic_y sized_grains)
   for rep in $(seq "$REPS"); do
-    for v in full frictionless periodic_y; do
+    pin_to $((rep - 1))
+    for v in "${VLIST[@]}"; do
       extra=()
       [ $v = frictionless ] && extra=(grain.friction=0 wall.friction=0)
       [ $v = periodic_y ] && extra=('geometry.width="periodic"' geometry.y_period=$W)
+      [ $v = sized_grains ] && extra=('contact.force_loop="general"') # reads r, m per grain
       chute_run "$WORK/var_${v}_$rep.txt" "$DATA" "$STEPS" "${SCENE[@]}" "${extra[@]}" run.threads=1
       SP[$v]+=" $(val particle_steps_per_s "$WORK/var_${v}_$rep.txt")"
     done
   done
+  PINCMD=""
   say ""
   say "## 4. Simulate only what a scene calls for (chute, 1 thread, same packing)"
   say ""
@@ -279,7 +300,7 @@ if [ "$VARIANTS" = 1 ]; then
   say "| variant | force loop | particle-steps/s | vs full | pair, wall contacts at the end |"
   say "|---|---|---|---|---|"
   full=$(med ${SP[full]})
-  for v in full frictionless periodic_y; do
+  for v in "${VLIST[@]}"; do
     m=$(med ${SP[$v]})
     say "| $v | $(val force_loop "$WORK/var_${v}_1.txt") | $m | **$(fmt "$(calc "$m / $full")")** | $(val pair_contacts "$WORK/var_${v}_1.txt"), $(val wall_contacts "$WORK/var_${v}_1.txt") |"
   done
@@ -327,6 +348,7 @@ if [ -n "$SCALE" ]; then
     K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
     R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
     o=$WORK/scale_$s.txt
+    pin_to 0 # one CPU for the whole sweep: its ratios compare sequential runs
     chute_run "$o" "$CELL" "$SCALE_STEPS" --replicate-x "$K" --repeat "$R" "${SCENE[@]}" \
       geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
     ps=$(val particle_steps_per_s "$o"); r=$(rss_kb "$o.time")
@@ -337,6 +359,7 @@ if [ -n "$SCALE" ]; then
       lr=$(rss_kb "$WORK/scale_lmp_$s.txt.time")
       lcol="$(fmt "$(lmp_pss "$WORK/scale_lmp_$s.txt")") | $((lr / 1024)) MiB | $((lr * 1024 / n))"
     fi
+    PINCMD=""
     say "| $s | $K | $n | $R | $(fmt "$ps") | $(fmt "$(calc "$ps / $first")") | $((r / 1024)) MiB | $((r * 1024 / n)) | $lcol |"
     [ -n "$prev_n" ] && marg="$(calc "round(1024 * ($r - $prev_r) / ($n - $prev_n))")"
     prev_n=$n; prev_r=$r
