@@ -334,8 +334,8 @@ private:
   /// block touches wall w or touched it at the last evaluation (its spring needs a reset), so
   /// the wall pass skips the walls of blocks far from them (most blocks, for every wall).
   CHUTE_PASS std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                    std::uint8_t* was, const std::uint8_t* wall_was,
-                                    unsigned& near, std::size_t i0, std::size_t i1, double L,
+                                    std::uint8_t* was, const std::uint8_t* wall_was, unsigned& near,
+                                    std::size_t i0, std::size_t i1, double L,
                                     double W) const noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
@@ -408,7 +408,6 @@ private:
       }
     }
   }
-
 
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
@@ -494,7 +493,7 @@ private:
   CHUTE_LAW_PASS void evaluate_walls(ContactBatch& b, std::size_t m, double dt) const noexcept {
     const double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
     const double *const delta = b.col(C::kOverlap), *const mi = b.col(C::kMi);
-    const double *const ri = b.col(C::kRi);
+    const double* const ri = b.col(C::kRi);
     const ContactLaw<Tangential> law = wall_;
     [[maybe_unused]] const double r = r_, m1 = m_;
 #pragma GCC ivdep
@@ -590,13 +589,11 @@ private:
         ++part->pair_contacts;
         add_measured(part, b, k);
         if (records)
-          records->push_back(
-              {std::uint32_t(i), std::int32_t(j), p.x[i], image(p.x[j], nl.entries[e], Shifts(L, W)), f});
+          records->push_back({std::uint32_t(i), std::int32_t(j), p.x[i],
+                              image(p.x[j], nl.entries[e], Shifts(L, W)), f});
       }
     }
   }
-
-
 
   /// After the barrier, thread k: grains [lo, hi) take the reactions kept for them by the
   /// threads below, which in the fixed order come after all others: thread k - 1's first (its

@@ -10,12 +10,12 @@ namespace {
 /// The grain-size rows of one contact model and wall layout: one size for all grains (the
 /// default chute) or sizes read per grain.
 template <class Tangential, bool SideWalls>
-std::unique_ptr<ForceLoop> sized(const ContactLaw<Tangential>& pair,
-                                 const ContactLaw<Tangential>& wall,
-                                 const std::optional<UniformGrain>& grain, const std::string& name) {
+std::unique_ptr<ForceLoop>
+sized(const ContactLaw<Tangential>& pair, const ContactLaw<Tangential>& wall,
+      const std::optional<UniformGrain>& grain, const std::string& name) {
   if (grain)
     return std::make_unique<ForceLoopImpl<Tangential, SideWalls, true>>(pair, wall, *grain,
-                                                                         name + "+uniform_grains");
+                                                                        name + "+uniform_grains");
   return std::make_unique<ForceLoopImpl<Tangential, SideWalls, false>>(pair, wall, UniformGrain{},
                                                                        name + "+sized_grains");
 }

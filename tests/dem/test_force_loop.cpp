@@ -140,8 +140,8 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
   }
   const std::optional<dem::UniformGrain> grain = dem::uniform_grain(sim.particles());
   REQUIRE(grain.has_value() == !polydisperse);
-  dem::ForceLoopImpl<Tangential, SideWalls, Uniform> loop(pair, wall, grain.value_or(dem::UniformGrain{}),
-                                                          "under test");
+  dem::ForceLoopImpl<Tangential, SideWalls, Uniform> loop(
+      pair, wall, grain.value_or(dem::UniformGrain{}), "under test");
   const dem::Periodicity box = sim.box();
   const dem::Vec3 g = sim.gravity();
 

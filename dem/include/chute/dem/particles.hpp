@@ -10,13 +10,13 @@
 namespace chute::dem {
 
 struct Particles {
-  std::vector<Vec3> x;     ///< position (x and periodic y wrapped at list rebuilds)
-  std::vector<Vec3> v;     ///< velocity
-  std::vector<Vec3> w;     ///< angular velocity
-  std::vector<Vec3> f;     ///< force (gravity included)
-  std::vector<Vec3> t;     ///< torque
-  std::vector<double> r;   ///< radius
-  std::vector<double> m;   ///< mass
+  std::vector<Vec3> x;              ///< position (x and periodic y wrapped at list rebuilds)
+  std::vector<Vec3> v;              ///< velocity
+  std::vector<Vec3> w;              ///< angular velocity
+  std::vector<Vec3> f;              ///< force (gravity included)
+  std::vector<Vec3> t;              ///< torque
+  std::vector<double> r;            ///< radius
+  std::vector<double> m;            ///< mass
   std::vector<double> inv_m, inv_i; ///< 1/m, 1/I with I = (2/5) m r^2
   std::vector<std::int64_t> id;
   std::vector<std::int32_t> img_x, img_y; ///< periodic images crossed (unwrapped = x + img L)
