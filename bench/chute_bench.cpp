@@ -127,7 +127,13 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   const Vec3 g = sim.gravity();
   ThreadWork work;
   work.prepare(st.list, n, nt);
-  ForceLoopContext ctx{st, box, g, c.dt, work};
+  // The drift across the channel since the list was built, as Simulation::step gives it.
+  double yz2 = 0;
+  for (std::size_t i = 0; i < n && st.list.x_at_rebuild.size() == n; ++i) {
+    const Vec3 d = st.particles.x[i] - st.list.x_at_rebuild[i];
+    yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
+  }
+  ForceLoopContext ctx{st, box, g, c.dt, work, std::sqrt(yz2)};
   StepTally tally;
   loop->compute(ctx, &tally, nullptr);
   const std::size_t contacts = tally.pair_contacts + tally.wall_contacts;

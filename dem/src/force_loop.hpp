@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -85,6 +86,13 @@ struct ThreadWork {
   /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
   /// loaded state resets every spring that is apart.
   std::vector<std::uint8_t> entry_touching, wall_touching;
+  /// Per block, bit w: some grain of the block was, at the list's rebuild, within skin/2 of
+  /// touching wall w (NaN counts). Between rebuilds no grain moves more than skin/2 across the
+  /// channel (NeighbourList::needs_rebuild), so no other block can reach the wall: the wall pass
+  /// skips them without testing a grain. Made by the force loop at its first evaluation after
+  /// prepare() (it knows the walls), which visits every wall: all springs are armed then.
+  std::vector<std::uint8_t> block_walls;
+  bool walls_screened = false;
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
@@ -108,6 +116,7 @@ struct ThreadWork {
     }
     entry_touching.assign(nl.entries.size(), 1);
     wall_touching.assign(n, 7);
+    walls_screened = false;
     pairs.resize(threads);
     walls.resize(threads);
     for (auto& b : pairs) b.reserve(cap);
@@ -179,6 +188,10 @@ struct ForceLoopContext {
   const Vec3& gravity;
   double dt;
   ThreadWork& work; // prepared for the current list
+  /// The largest displacement of a grain across the channel (in y and z) since the list was
+  /// built; the wall screen (ThreadWork::block_walls) holds up to skin/2. Unknown: infinity,
+  /// and every block meets every wall.
+  double transverse_drift = std::numeric_limits<double>::infinity();
 };
 
 class ForceLoop {
@@ -229,6 +242,9 @@ private:
     const int nt = work.threads;
     // Measured sums per block, reduced in block order: the same bits for any thread count.
     std::vector<Partial> partial(Measure ? work.block_count() : 0);
+    // Every wall for every block: after prepare() (all springs armed) or beyond the screen.
+    all_walls_ = !work.walls_screened || !(ctx.transverse_drift <= 0.5 * ctx.state.list.skin);
+    if (!work.walls_screened) screen_walls(ctx);
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
       // Fewer threads than asked for (a thread limit): the first takes the missing ranges.
@@ -284,9 +300,8 @@ private:
     std::vector<ContactRecord>* const rec = Measure && records ? &part->records : nullptr;
     ContactBatch& pb = work.pairs[tid];
     ContactBatch& wb = work.walls[tid];
-    unsigned near = 0; // walls some grain of the block touches or touched (bit w)
-    const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(),
-                                     work.wall_touching.data(), near, i0, i1, L, W);
+    const unsigned near = all_walls_ ? (1u << kWalls) - 1 : work.block_walls[b];
+    const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
     load_pairs(p, nl, pb, n);
     const std::size_t m =
         find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
@@ -327,15 +342,30 @@ private:
   }
   static constexpr int kWalls = SideWalls ? 3 : 1;
 
+  /// The wall screen of the list's rebuild positions (ThreadWork::block_walls).
+  void screen_walls(ForceLoopContext& ctx) const {
+    ThreadWork& work = ctx.work;
+    const Particles& p = ctx.state.particles;
+    const std::vector<Vec3>& x0 = ctx.state.list.x_at_rebuild;
+    const double reach = 0.5 * ctx.state.list.skin * (1.0 + 1e-9), W = ctx.box.width;
+    work.block_walls.assign(work.block_count(), 0);
+    if (x0.size() != p.size()) { // no rebuild positions: every wall for every block
+      std::fill(work.block_walls.begin(), work.block_walls.end(), std::uint8_t((1u << kWalls) - 1));
+    } else {
+      for (std::size_t b = 0; b < work.block_count(); ++b)
+        for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
+          for (int w = 0; w < kWalls; ++w)
+            if (!(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
+              work.block_walls[b] |= std::uint8_t(1u << w);
+    }
+    work.walls_screened = true;
+  }
+
   /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
   /// every entry is written, the count advances only for touching ones); the entries whose
-  /// contact just ended get their spring reset. Returns the number of lanes. Also screens the
-  /// walls while the grains' positions are at hand: bit w of `near` is set if some grain of the
-  /// block touches wall w or touched it at the last evaluation (its spring needs a reset), so
-  /// the wall pass skips the walls of blocks far from them (most blocks, for every wall).
+  /// contact just ended get their spring reset. Returns the number of lanes.
   CHUTE_PASS std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                    std::uint8_t* was, const std::uint8_t* wall_was, unsigned& near,
-                                    std::size_t i0, std::size_t i1, double L,
+                                    std::uint8_t* was, std::size_t i0, std::size_t i1, double L,
                                     double W) const noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
@@ -350,13 +380,9 @@ private:
     [[maybe_unused]] const double r = r_, rs2 = rs_ * rs_;
     [[maybe_unused]] Vec3* const H = nl.history.data();
     std::size_t n = 0;
-    unsigned wall_bits = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 xi = X[i];
-      const double ri = Uniform ? r : R[i];
-      for (int w = 0; w < kWalls; ++w) // the walls' own test (NaN counts as touching)
-        wall_bits |= unsigned(!(wall_overlap(w, xi, ri, W) <= 0.0)) << w;
-      if constexpr (Tangential::kHasHistory) wall_bits |= wall_was[i];
+      [[maybe_unused]] const double ri = Uniform ? r : R[i];
       const std::uint32_t e1 = off[i + 1];
       for (std::uint32_t e = off[i]; e < e1; ++e) {
         const PairEntry en = E[e];
@@ -376,7 +402,6 @@ private:
         }
       }
     }
-    near = wall_bits;
     return n;
   }
 
@@ -412,7 +437,7 @@ private:
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
   /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
-  /// the same law with its own constants. Walls not in `near` (pass 1) have nothing to do.
+  /// the same law with its own constants. Walls not in `near` (the screen) have nothing to do.
   CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
                                     ContactBatch& b, std::uint8_t* was, unsigned near,
                                     std::size_t i0, std::size_t i1, double W) const noexcept {
@@ -634,6 +659,7 @@ private:
 
   ContactLaw<Tangential> pair_, wall_;
   double r_, m_, rs_, m_pair_; ///< the uniform grain: r, m, r + r, m m / (m + m)
+  bool all_walls_ = true;      ///< this evaluation: every block meets every wall
   std::string name_;
 };
 

@@ -28,7 +28,7 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
     for (auto& h : state_.wall_history) h.assign(n, Vec3{});
   work_ = std::make_unique<ThreadWork>();
   rebuild_list();
-  compute_forces(nullptr, nullptr);
+  compute_forces(nullptr, nullptr, 0.0); // the list was just built here
 }
 
 Simulation::~Simulation() = default;
@@ -54,9 +54,10 @@ void Simulation::prepare_threads() {
   work_for_rebuild_ = state_.list.rebuild_count;
 }
 
-void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records) {
+void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
+                                double transverse_drift) {
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
-  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_};
+  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_, transverse_drift};
   loop_->compute(ctx, tally, records);
 }
 
@@ -119,9 +120,15 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   half(first_half);
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
-  if (forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt)))
-    rebuild_list();
-  compute_forces(tally, records);
+  const bool rebuild =
+      forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt));
+  if (rebuild) rebuild_list();
+  // How far any grain has moved across the channel since the list was built: the force loop's
+  // wall screen holds while that is below skin/2 (always, under the skin rule).
+  const double transverse = rebuild  ? 0.0
+                            : bounds ? std::sqrt(yz2)
+                                     : std::numeric_limits<double>::infinity();
+  compute_forces(tally, records, transverse);
   half(second_half);
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;

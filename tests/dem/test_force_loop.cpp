@@ -283,3 +283,46 @@ TEST_CASE("any number of threads gives the contact-by-contact loop's bits", "[de
   CHECK(q.pairs > 70);
   CHECK(q.different == 0);
 }
+
+// The wall screen: a block meets a wall only if one of its grains was within skin/2 of it at the
+// list's rebuild, which holds while no grain has moved more than skin/2 across the channel.
+// A grain carried from the top of the bed onto the base (farther than that) must still meet
+// the base once the loop is told how far it went; told it went nowhere, the screen skips it,
+// which shows the screen is what decides.
+TEST_CASE("the wall screen skips far blocks and gives way when grains cross the channel",
+          "[dem][variants]") {
+  const dem::Scene scene = test::scene(kChute);
+  const dem::DerivedContacts c = dem::derive_contacts(scene);
+  dem::Simulation sim(scene, c, dem::make_initial_packing(scene));
+  sim.run(12000);
+  dem::EngineState s = sim.save_state();
+  const dem::ContactLaw<dem::TangentialSpringCoulomb> pair{c.grain.normal(), c.grain.tangential()},
+      wall{c.wall.normal(), c.wall.tangential()};
+  dem::ForceLoopImpl<dem::TangentialSpringCoulomb, true, true> loop(
+      pair, wall, *dem::uniform_grain(s.particles), "under test");
+  const dem::Periodicity box = sim.box();
+  const dem::Vec3 g = sim.gravity();
+  dem::ThreadWork work;
+  work.prepare(s.list, s.particles.size(), 1);
+  const auto walls_met = [&](double drift) {
+    dem::ForceLoopContext ctx{s, box, g, c.dt, work, drift};
+    dem::StepTally t;
+    loop.compute(ctx, &t, nullptr);
+    return t.wall_contacts;
+  };
+  const std::size_t before = walls_met(0.0); // builds the screen (and meets every wall)
+  REQUIRE(work.walls_screened);
+  // The highest grain of a block the screen keeps off the base.
+  std::size_t top = s.particles.size();
+  for (std::size_t b = 0; b < work.block_count(); ++b)
+    if (!(work.block_walls[b] & 1u))
+      for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
+        if (top == s.particles.size() || s.particles.x[i].z > s.particles.x[top].z) top = i;
+  REQUIRE(top < s.particles.size()); // a 3-D-deep bed has blocks far from the base
+  CHECK(walls_met(0.0) == before);   // nothing moved: the same contacts through the screen
+  const double dz = s.particles.x[top].z - 0.45; // onto the base, overlapping it by 0.05
+  REQUIRE(dz > 0.5 * s.list.skin);
+  s.particles.x[top].z = 0.45;
+  CHECK(walls_met(dz) == before + 1); // told the truth: every wall for every block
+  CHECK(walls_met(0.0) == before);    // told nothing moved: the screen keeps the block away
+}

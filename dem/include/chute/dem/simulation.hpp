@@ -95,7 +95,9 @@ public:
   int threads() const noexcept { return threads_; }
 
 private:
-  void compute_forces(StepTally* tally, std::vector<ContactRecord>* records);
+  /// `transverse_drift`: the largest y-z displacement since the list was built (ForceLoopContext).
+  void compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
+                      double transverse_drift);
   void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
   void select_force_loop(); // for the scene's effects and the grains' sizes
