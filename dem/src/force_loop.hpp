@@ -92,6 +92,9 @@ struct ThreadWork {
   /// skips them without testing a grain. Made by the force loop at its first evaluation after
   /// prepare() (it knows the walls), which visits every wall: all springs are armed then.
   std::vector<std::uint8_t> block_walls;
+  /// The grains the screen keeps, in order: those of block b for wall w are
+  /// wall_grains[wall_grains_at[3 b + w] .. wall_grains_at[3 b + w + 1]).
+  std::vector<std::uint32_t> wall_grains_at, wall_grains;
   bool walls_screened = false;
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
@@ -303,8 +306,8 @@ private:
     const unsigned near = all_walls_ ? (1u << kWalls) - 1 : work.block_walls[b];
     const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
     load_pairs(p, nl, pb, n);
-    const std::size_t m =
-        find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near, i0, i1, W);
+    const std::size_t m = find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near,
+                                     all_walls_ ? nullptr : &work, b, i0, i1, W);
     evaluate_pairs<Measure>(pb, n, ctx.dt);
     evaluate_walls<Measure>(wb, m, ctx.dt);
     const Vec3 g = ctx.gravity, mg = m_ * g; // locals: F's stores could alias them
@@ -342,22 +345,26 @@ private:
   }
   static constexpr int kWalls = SideWalls ? 3 : 1;
 
-  /// The wall screen of the list's rebuild positions (ThreadWork::block_walls).
+  /// The wall screen of the list's rebuild positions (ThreadWork::block_walls, wall_grains).
   void screen_walls(ForceLoopContext& ctx) const {
     ThreadWork& work = ctx.work;
     const Particles& p = ctx.state.particles;
     const std::vector<Vec3>& x0 = ctx.state.list.x_at_rebuild;
     const double reach = 0.5 * ctx.state.list.skin * (1.0 + 1e-9), W = ctx.box.width;
-    work.block_walls.assign(work.block_count(), 0);
-    if (x0.size() != p.size()) { // no rebuild positions: every wall for every block
-      std::fill(work.block_walls.begin(), work.block_walls.end(), std::uint8_t((1u << kWalls) - 1));
-    } else {
-      for (std::size_t b = 0; b < work.block_count(); ++b)
-        for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
-          for (int w = 0; w < kWalls; ++w)
-            if (!(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
-              work.block_walls[b] |= std::uint8_t(1u << w);
-    }
+    const bool known = x0.size() == p.size(); // else every grain for every wall
+    const std::size_t nb = work.block_count();
+    work.block_walls.assign(nb, 0);
+    work.wall_grains_at.assign(3 * nb + 1, 0);
+    work.wall_grains.clear();
+    for (std::size_t b = 0; b < nb; ++b)
+      for (int w = 0; w < 3; ++w) {
+        for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1] && w < kWalls; ++i)
+          if (!known || !(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
+            work.wall_grains.push_back(std::uint32_t(i));
+        work.wall_grains_at[3 * b + w + 1] = std::uint32_t(work.wall_grains.size());
+        if (work.wall_grains_at[3 * b + w + 1] > work.wall_grains_at[3 * b + w])
+          work.block_walls[b] |= std::uint8_t(1u << w);
+      }
     work.walls_screened = true;
   }
 
@@ -438,9 +445,11 @@ private:
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
   /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
   /// the same law with its own constants. Walls not in `near` (the screen) have nothing to do.
+  /// `screen`: the grains to test come from its wall_grains (null: every grain of the block).
   CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
                                     ContactBatch& b, std::uint8_t* was, unsigned near,
-                                    std::size_t i0, std::size_t i1, double W) const noexcept {
+                                    const ThreadWork* screen, std::size_t blk, std::size_t i0,
+                                    std::size_t i1, double W) const noexcept {
     ContactBatch::Lane* const lane = b.lane.data();
     double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
@@ -455,7 +464,7 @@ private:
       if (!(near >> w & 1u)) continue;
       [[maybe_unused]] Vec3* const h = history[w].data();
       [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
-      for (std::size_t i = i0; i < i1; ++i) {
+      const auto test = [&](std::size_t i) {
         const bool touching = !(overlap(w, i) <= 0.0); // NaN counts, as for pairs
         lane[m] = {std::uint32_t(w), std::uint32_t(i), 0};
         m += touching;
@@ -463,6 +472,15 @@ private:
           if ((was[i] & bit) && !touching) h[i] = Vec3{}; // a contact that ended: rare
           was[i] = std::uint8_t((was[i] & ~bit) | (touching ? bit : 0u));
         }
+      };
+      if (screen) { // the block's grains that can reach the wall, in order
+        const std::uint32_t* const g = screen->wall_grains.data();
+        for (std::uint32_t k = screen->wall_grains_at[3 * blk + w],
+                           k1 = screen->wall_grains_at[3 * blk + w + 1];
+             k < k1; ++k)
+          test(g[k]);
+      } else {
+        for (std::size_t i = i0; i < i1; ++i) test(i);
       }
     }
     double *const ri = b.col(C::kRi), *const mi = b.col(C::kMi);
