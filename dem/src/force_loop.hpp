@@ -185,6 +185,13 @@ struct ThreadWork {
 #define CHUTE_LAW_PASS CHUTE_PASS
 #endif
 
+/// The second half kick of velocity Verlet, v += (h/m) F (and the spin), done by the force loop
+/// on each thread's grains as soon as their forces are complete.
+struct HalfKick {
+  double h = 0;          ///< dt/2
+  double hm = 0, hw = 0; ///< h/m and h/I when every grain has the same (UniformGrain)
+};
+
 struct ForceLoopContext {
   EngineState& state;
   const Periodicity& box;
@@ -195,6 +202,7 @@ struct ForceLoopContext {
   /// built; the wall screen (ThreadWork::block_walls) holds up to skin/2. Unknown: infinity,
   /// and every block meets every wall.
   double transverse_drift = std::numeric_limits<double>::infinity();
+  const HalfKick* kick = nullptr; ///< the step's second half kick, or none (forces only)
 };
 
 class ForceLoop {
@@ -266,6 +274,8 @@ private:
         for (int k = tid; k < nt; k += got)
           gather_reactions(ctx, k, work.blocks[work.cut[k]], work.blocks[work.cut[k + 1]]);
       }
+      if (ctx.kick) // each range's forces are complete now (with threads: after the gather)
+        for (int k = tid; k < nt; k += got) kick(ctx, work.first_grain(k), work.end_grain(k));
     }
     if (nt > 1) work.rebalance();
     if constexpr (Measure) {
@@ -280,6 +290,19 @@ private:
         }
         if (records) records->insert(records->end(), part.records.begin(), part.records.end());
       }
+    }
+  }
+
+  /// The second half kick of grains [i0, i1) (locals: the stores could alias the constants).
+  static void kick(ForceLoopContext& ctx, std::size_t i0, std::size_t i1) noexcept {
+    const HalfKick k = *ctx.kick;
+    Particles& p = ctx.state.particles;
+    Vec3 *const V = p.v.data(), *const Om = p.w.data();
+    const Vec3 *const F = p.f.data(), *const T = p.t.data();
+    const double *const inv_m = p.inv_m.data(), *const inv_i = p.inv_i.data();
+    for (std::size_t i = i0; i < i1; ++i) {
+      V[i] += (Uniform ? k.hm : k.h * inv_m[i]) * F[i];
+      if constexpr (Tangential::kHasTorque) Om[i] += (Uniform ? k.hw : k.h * inv_i[i]) * T[i];
     }
   }
 

@@ -55,9 +55,9 @@ void Simulation::prepare_threads() {
 }
 
 void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
-                                double transverse_drift) {
+                                double transverse_drift, const HalfKick* kick) {
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
-  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_, transverse_drift};
+  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_, transverse_drift, kick};
   loop_->compute(ctx, tally, records);
 }
 
@@ -96,17 +96,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
       });
     }
   };
-  const auto second_half = [&]<bool Spin, bool Uniform>() {
-#pragma omp parallel num_threads(nt) if (nt > 1)
-    {
-      const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
-      work.for_grains_of(tid, got, [&](std::size_t i) {
-        p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
-        if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
-      });
-    }
-  };
-  // The four compiled half steps: with or without spins, one grain size or per-grain sizes.
+  // The four compiled first halves: with or without spins, one grain size or per-grain sizes.
   const auto half = [&](const auto& pass) {
     if (rotation_ && grain_)
       pass.template operator()<true, true>();
@@ -128,8 +118,10 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const double transverse = rebuild  ? 0.0
                             : bounds ? std::sqrt(yz2)
                                      : std::numeric_limits<double>::infinity();
-  compute_forces(tally, records, transverse);
-  half(second_half);
+  // The second half kick: the force loop's, each thread on its own grains once their forces
+  // are complete (no parallel region of its own; the same per-grain arithmetic).
+  const HalfKick kick{h, hm, hw};
+  compute_forces(tally, records, transverse, &kick);
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }

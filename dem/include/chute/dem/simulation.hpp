@@ -49,6 +49,7 @@ struct EngineState {
 
 class ForceLoop;
 struct ThreadWork;
+struct HalfKick;
 
 class Simulation {
 public:
@@ -97,7 +98,7 @@ public:
 private:
   /// `transverse_drift`: the largest y-z displacement since the list was built (ForceLoopContext).
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
-                      double transverse_drift);
+                      double transverse_drift, const HalfKick* kick = nullptr);
   void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
   void select_force_loop(); // for the scene's effects and the grains' sizes
