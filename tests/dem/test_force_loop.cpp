@@ -326,3 +326,39 @@ TEST_CASE("the wall screen skips far blocks and gives way when grains cross the 
   CHECK(walls_met(dz) == before + 1); // told the truth: every wall for every block
   CHECK(walls_met(0.0) == before);    // told nothing moved: the screen keeps the block away
 }
+
+// The screen's fallback in a whole run: with a forced rebuild interval the list is never rebuilt
+// while a lone grain falls 2.5 D onto the base and drifts 3 D into a side wall, far beyond the
+// skin/2 the screen assumes. The step reports that drift, so every wall is tested again and the
+// run is the skin rule's (which rebuilds as the grain moves) bit for bit, bounces included
+// (but for x, wrapped at rebuilds);
+// with the screen alone the grain would fall through the base.
+TEST_CASE("a forced rebuild interval turns the wall screen off when grains cross the channel",
+          "[dem][variants]") {
+  const dem::Scene scene = test::scene(kChute);
+  const dem::DerivedContacts c = dem::derive_contacts(scene);
+  dem::Particles one;
+  one.add(0, {4.0, 3.5, 3.0}, 0.5, 1.0, {0.0, 1.5, 0.0});
+  dem::Simulation skin_rule(scene, c, one), forced(scene, c, one);
+  forced.set_forced_rebuild_interval(1000000000); // never within the run
+  double z_min = 1e9, y_max = -1e9;
+  for (int k = 0; k < 40000; ++k) {
+    skin_rule.step();
+    forced.step();
+    z_min = std::min(z_min, forced.particles().x[0].z);
+    y_max = std::max(y_max, forced.particles().x[0].y);
+  }
+  CHECK(skin_rule.neighbour_list().rebuild_count > forced.neighbour_list().rebuild_count);
+  CHECK(z_min < 0.5);        // it reached the base ...
+  CHECK(z_min > 0.45);       // ... and bounced on it
+  CHECK(y_max > 6.5);        // it reached the wall at y = 7 ...
+  CHECK(y_max < 7.0 - 0.45); // ... and bounced on it
+  // x is wrapped into the box at rebuilds, which rounds differently; nothing depends on x here.
+  const dem::Particles &a = skin_rule.particles(), &b = forced.particles();
+  CHECK(a.x[0].y == b.x[0].y);
+  CHECK(a.x[0].z == b.x[0].z);
+  CHECK(std::fabs((a.x[0].x + a.img_x[0] * scene.length) - (b.x[0].x + b.img_x[0] * scene.length)) <
+        1e-9);
+  CHECK(same_bits(skin_rule.particles().v[0], forced.particles().v[0]));
+  CHECK(same_bits(skin_rule.particles().w[0], forced.particles().w[0]));
+}
