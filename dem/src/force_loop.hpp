@@ -86,16 +86,18 @@ struct ThreadWork {
   /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
   /// loaded state resets every spring that is apart.
   std::vector<std::uint8_t> entry_touching, wall_touching;
-  /// Per block, bit w: some grain of the block was, at the list's rebuild, within skin/2 of
-  /// touching wall w (NaN counts). Between rebuilds no grain moves more than skin/2 across the
-  /// channel (NeighbourList::needs_rebuild), so no other block can reach the wall: the wall pass
-  /// skips them without testing a grain. Made by the force loop at its first evaluation after
-  /// prepare() (it knows the walls), which visits every wall: all springs are armed then.
-  std::vector<std::uint8_t> block_walls;
-  /// The grains the screen keeps, in order: those of block b for wall w are
-  /// wall_grains[wall_grains_at[3 b + w] .. wall_grains_at[3 b + w + 1]).
+  /// The wall screen: the grains of block b that were, at the list's rebuild, within skin/2 of
+  /// touching wall w (NaN counts), in order: wall_grains[wall_grains_at[3 b + w] ..
+  /// wall_grains_at[3 b + w + 1]). Between rebuilds no grain moves more than skin/2 across the
+  /// channel (NeighbourList::needs_rebuild), so no other grain can reach the wall and the wall
+  /// pass tests only these. Made by the force loop at its first evaluation after prepare() (it
+  /// knows the walls), which tests every grain against every wall: all springs are armed then.
   std::vector<std::uint32_t> wall_grains_at, wall_grains;
   bool walls_screened = false;
+  /// How many grains of block b the screen keeps for wall w.
+  std::size_t wall_grain_count(std::size_t b, int w) const noexcept {
+    return wall_grains_at[3 * b + w + 1] - wall_grains_at[3 * b + w];
+  }
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
@@ -185,11 +187,17 @@ struct ThreadWork {
 #define CHUTE_LAW_PASS CHUTE_PASS
 #endif
 
-/// The second half kick of velocity Verlet, v += (h/m) F (and the spin), done by the force loop
-/// on each thread's grains as soon as their forces are complete.
+/// A half kick of velocity Verlet, v += (h/m) F and, with torques, w += (h/I) T. The one
+/// definition: Simulation::step's first half and the force loop's second half (done on each
+/// thread's grains as soon as their forces are complete) both call it.
 struct HalfKick {
   double h = 0;          ///< dt/2
   double hm = 0, hw = 0; ///< h/m and h/I when every grain has the same (UniformGrain)
+  template <bool Spin, bool Uniform>
+  CHUTE_INLINE void apply(Particles& p, std::size_t i) const noexcept {
+    p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
+    if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
+  }
 };
 
 struct ForceLoopContext {
@@ -199,7 +207,7 @@ struct ForceLoopContext {
   double dt;
   ThreadWork& work; // prepared for the current list
   /// The largest displacement of a grain across the channel (in y and z) since the list was
-  /// built; the wall screen (ThreadWork::block_walls) holds up to skin/2. Unknown: infinity,
+  /// built; the wall screen (ThreadWork::wall_grains) holds up to skin/2. Unknown: infinity,
   /// and every block meets every wall.
   double transverse_drift = std::numeric_limits<double>::infinity();
   const HalfKick* kick = nullptr; ///< the step's second half kick, or none (forces only)
@@ -213,6 +221,9 @@ public:
   virtual const char* name() const noexcept = 0;
   virtual bool has_history() const noexcept = 0;
   virtual bool has_torque() const noexcept = 0;
+  /// The grain this variant was compiled for a bed of (its kicks use its 1/m and 1/I), or null
+  /// for the variant that reads sizes per grain.
+  virtual const UniformGrain* grain() const noexcept = 0;
 };
 
 /// `Uniform`: every grain has the radius and mass of `grain` (uniform_grain()), so the loop
@@ -224,12 +235,13 @@ class ForceLoopImpl final : public ForceLoop {
 public:
   ForceLoopImpl(const ContactLaw<Tangential>& pair, const ContactLaw<Tangential>& wall,
                 const UniformGrain& grain, std::string name)
-      : pair_(pair), wall_(wall), r_(grain.r), m_(grain.m), rs_(grain.r + grain.r),
+      : pair_(pair), wall_(wall), grain_(grain), r_(grain.r), m_(grain.m), rs_(grain.r + grain.r),
         m_pair_(grain.m * grain.m / (grain.m + grain.m)), name_(std::move(name)) {}
 
   const char* name() const noexcept override { return name_.c_str(); }
   bool has_history() const noexcept override { return Tangential::kHasHistory; }
   bool has_torque() const noexcept override { return Tangential::kHasTorque; }
+  const UniformGrain* grain() const noexcept override { return Uniform ? &grain_ : nullptr; }
 
   void compute(ForceLoopContext& ctx, StepTally* tally,
                std::vector<ContactRecord>* records) override {
@@ -253,8 +265,10 @@ private:
     const int nt = work.threads;
     // Measured sums per block, reduced in block order: the same bits for any thread count.
     std::vector<Partial> partial(Measure ? work.block_count() : 0);
-    // Every wall for every block: after prepare() (all springs armed) or beyond the screen.
-    all_walls_ = !work.walls_screened || !(ctx.transverse_drift <= 0.5 * ctx.state.list.skin);
+    // Every wall for every grain (no screen): after prepare() (all springs armed) or beyond
+    // the drift the screen allows.
+    const ThreadWork* const screen =
+        work.walls_screened && ctx.transverse_drift <= 0.5 * ctx.state.list.skin ? &work : nullptr;
     if (!work.walls_screened) screen_walls(ctx);
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
@@ -266,7 +280,7 @@ private:
         const std::size_t hi = work.blocks[b1];
         work.kept[k].clear();
         for (std::size_t b = b1; b-- > b0;)
-          block<Measure>(ctx, b, tid, hi, work.kept[k], partial, records);
+          block<Measure>(ctx, b, tid, hi, screen, work.kept[k], partial, records);
         if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
       }
       if (nt > 1) {
@@ -293,17 +307,12 @@ private:
     }
   }
 
-  /// The second half kick of grains [i0, i1) (locals: the stores could alias the constants).
+  /// The second half kick of grains [i0, i1) (a local copy: the stores could alias the
+  /// constants).
   static void kick(ForceLoopContext& ctx, std::size_t i0, std::size_t i1) noexcept {
     const HalfKick k = *ctx.kick;
     Particles& p = ctx.state.particles;
-    Vec3 *const V = p.v.data(), *const Om = p.w.data();
-    const Vec3 *const F = p.f.data(), *const T = p.t.data();
-    const double *const inv_m = p.inv_m.data(), *const inv_i = p.inv_i.data();
-    for (std::size_t i = i0; i < i1; ++i) {
-      V[i] += (Uniform ? k.hm : k.h * inv_m[i]) * F[i];
-      if constexpr (Tangential::kHasTorque) Om[i] += (Uniform ? k.hw : k.h * inv_i[i]) * T[i];
-    }
+    for (std::size_t i = i0; i < i1; ++i) k.template apply<Tangential::kHasTorque, Uniform>(p, i);
   }
 
   /// One block of grains, in passes: find the touching list entries and walls (no branch on the
@@ -313,8 +322,8 @@ private:
   /// kept in `kept` beyond it.
   template <bool Measure>
   void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t hi,
-             std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,
-             const std::vector<ContactRecord>* records) {
+             const ThreadWork* screen, std::vector<ThreadWork::Reaction>& kept,
+             std::vector<Partial>& partial, const std::vector<ContactRecord>* records) {
     Particles& p = ctx.state.particles;
     NeighbourList& nl = ctx.state.list;
     ThreadWork& work = ctx.work;
@@ -326,11 +335,10 @@ private:
     std::vector<ContactRecord>* const rec = Measure && records ? &part->records : nullptr;
     ContactBatch& pb = work.pairs[tid];
     ContactBatch& wb = work.walls[tid];
-    const unsigned near = all_walls_ ? (1u << kWalls) - 1 : work.block_walls[b];
     const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
     load_pairs(p, nl, pb, n);
-    const std::size_t m = find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), near,
-                                     all_walls_ ? nullptr : &work, b, i0, i1, W);
+    const std::size_t m =
+        find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), screen, b, i0, i1, W);
     evaluate_pairs<Measure>(pb, n, ctx.dt);
     evaluate_walls<Measure>(wb, m, ctx.dt);
     const Vec3 g = ctx.gravity, mg = m_ * g; // locals: F's stores could alias them
@@ -368,7 +376,7 @@ private:
   }
   static constexpr int kWalls = SideWalls ? 3 : 1;
 
-  /// The wall screen of the list's rebuild positions (ThreadWork::block_walls, wall_grains).
+  /// The wall screen of the list's rebuild positions (ThreadWork::wall_grains).
   void screen_walls(ForceLoopContext& ctx) const {
     ThreadWork& work = ctx.work;
     const Particles& p = ctx.state.particles;
@@ -376,17 +384,15 @@ private:
     const double reach = 0.5 * ctx.state.list.skin * (1.0 + 1e-9), W = ctx.box.width;
     const bool known = x0.size() == p.size(); // else every grain for every wall
     const std::size_t nb = work.block_count();
-    work.block_walls.assign(nb, 0);
     work.wall_grains_at.assign(3 * nb + 1, 0);
     work.wall_grains.clear();
     for (std::size_t b = 0; b < nb; ++b)
-      for (int w = 0; w < 3; ++w) {
-        for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1] && w < kWalls; ++i)
-          if (!known || !(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
-            work.wall_grains.push_back(std::uint32_t(i));
+      for (int w = 0; w < 3; ++w) { // three slots a block, the walls a scene lacks left empty
+        if (w < kWalls)
+          for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
+            if (!known || !(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
+              work.wall_grains.push_back(std::uint32_t(i));
         work.wall_grains_at[3 * b + w + 1] = std::uint32_t(work.wall_grains.size());
-        if (work.wall_grains_at[3 * b + w + 1] > work.wall_grains_at[3 * b + w])
-          work.block_walls[b] |= std::uint8_t(1u << w);
       }
     work.walls_screened = true;
   }
@@ -467,12 +473,13 @@ private:
   /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
   /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
   /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
-  /// the same law with its own constants. Walls not in `near` (the screen) have nothing to do.
-  /// `screen`: the grains to test come from its wall_grains (null: every grain of the block).
+  /// the same law with its own constants. `screen`: the grains to test come from its
+  /// wall_grains, those of a wall no grain of the block can reach being none (null: every grain
+  /// of the block, every wall).
   CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
-                                    ContactBatch& b, std::uint8_t* was, unsigned near,
-                                    const ThreadWork* screen, std::size_t blk, std::size_t i0,
-                                    std::size_t i1, double W) const noexcept {
+                                    ContactBatch& b, std::uint8_t* was, const ThreadWork* screen,
+                                    std::size_t blk, std::size_t i0, std::size_t i1,
+                                    double W) const noexcept {
     ContactBatch::Lane* const lane = b.lane.data();
     double* const delta = b.col(C::kOverlap);
     double *const nx = b.col(C::kDx), *const ny = b.col(C::kDy), *const nz = b.col(C::kDz);
@@ -484,7 +491,6 @@ private:
     };
     std::size_t m = 0;
     for (int w = 0; w < kWalls; ++w) {
-      if (!(near >> w & 1u)) continue;
       [[maybe_unused]] Vec3* const h = history[w].data();
       [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
       const auto test = [&](std::size_t i) {
@@ -699,8 +705,8 @@ private:
   }
 
   ContactLaw<Tangential> pair_, wall_;
-  double r_, m_, rs_, m_pair_; ///< the uniform grain: r, m, r + r, m m / (m + m)
-  bool all_walls_ = true;      ///< this evaluation: every block meets every wall
+  UniformGrain grain_;
+  double r_, m_, rs_, m_pair_; ///< the uniform grain's r, m, r + r, m m / (m + m)
   std::string name_;
 };
 

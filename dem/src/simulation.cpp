@@ -34,10 +34,8 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
 Simulation::~Simulation() = default;
 
 void Simulation::select_force_loop() {
-  grain_ = uniform_grain(state_.particles);
-  loop_ = make_force_loop(scene_, contacts_, grain_);
+  loop_ = make_force_loop(scene_, contacts_, uniform_grain(state_.particles));
   rotation_ = loop_->has_torque();
-  if (scene_.force_loop == "general") grain_.reset(); // the integrator's general path too
 }
 
 std::string Simulation::force_loop_name() const {
@@ -78,14 +76,17 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
   const ThreadWork& work = *work_;
   // One grain size: 1/m and 1/I are constants (the values every grain holds: the same bits).
-  const double hm = grain_ ? h * grain_->inv_m : 0.0, hw = grain_ ? h * grain_->inv_i : 0.0;
+  // The loop's grain decides, so the kicks take the force loop's path. Plain doubles, not a
+  // HalfKick, go into the parallel region: GCC passes those by value, and a shared struct was
+  // reloaded at every grain (12 % of a step).
+  const UniformGrain* const grain = loop_->grain();
+  const double hm = grain ? h * grain->inv_m : 0.0, hw = grain ? h * grain->inv_i : 0.0;
   const auto first_half = [&]<bool Spin, bool Uniform>() {
 #pragma omp parallel num_threads(nt) if (nt > 1) reduction(min : lo) reduction(max : hi, yz2)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
       work.for_grains_of(tid, got, [&](std::size_t i) {
-        p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
-        if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
+        HalfKick{h, hm, hw}.template apply<Spin, Uniform>(p, i);
         p.x[i] += dt * p.v[i];
         if (bounds) {
           const Vec3 d = p.x[i] - x0[i];
@@ -98,11 +99,11 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   };
   // The four compiled first halves: with or without spins, one grain size or per-grain sizes.
   const auto half = [&](const auto& pass) {
-    if (rotation_ && grain_)
+    if (rotation_ && grain)
       pass.template operator()<true, true>();
     else if (rotation_)
       pass.template operator()<true, false>();
-    else if (grain_)
+    else if (grain)
       pass.template operator()<false, true>();
     else
       pass.template operator()<false, false>();
@@ -119,7 +120,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
                             : bounds ? std::sqrt(yz2)
                                      : std::numeric_limits<double>::infinity();
   // The second half kick: the force loop's, each thread on its own grains once their forces
-  // are complete (no parallel region of its own; the same per-grain arithmetic).
+  // are complete (no parallel region of its own; HalfKick::apply, as above).
   const HalfKick kick{h, hm, hw};
   compute_forces(tally, records, transverse, &kick);
   ++state_.step;

@@ -315,7 +315,7 @@ TEST_CASE("the wall screen skips far blocks and gives way when grains cross the 
   // The highest grain of a block the screen keeps off the base.
   std::size_t top = s.particles.size();
   for (std::size_t b = 0; b < work.block_count(); ++b)
-    if (!(work.block_walls[b] & 1u))
+    if (work.wall_grain_count(b, 0) == 0)
       for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
         if (top == s.particles.size() || s.particles.x[i].z > s.particles.x[top].z) top = i;
   REQUIRE(top < s.particles.size()); // a 3-D-deep bed has blocks far from the base

@@ -6,7 +6,6 @@
 #include <array>
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -108,7 +107,6 @@ private:
   Periodicity box_;
   Vec3 gravity_;
   std::unique_ptr<ForceLoop> loop_;
-  std::optional<UniformGrain> grain_; // the size all grains share, when they do
   bool rotation_ = true;
   std::uint64_t forced_rebuild_ = 0;
   int threads_ = 1;
