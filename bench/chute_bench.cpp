@@ -15,6 +15,9 @@
 //       --seed S         seed of --perturb (default 1)
 //       --repeat R       run the STEPS R times from the same start (state restored in memory)
 //                        and report the median time: short runs of small systems timed reliably
+//       --rebuild-every K  rebuild the Verlet list every K steps whatever the skin says: a
+//                        short run from rest rebuilds never, a flow does, and the rebuild holds
+//                        the old and the new list at once (peak memory)
 //       --profile R      after the run, time R force evaluations and R list rebuilds on the
 //                        final state (the hot-loop cost per contact) and split the run's time
 //                        into force loop, list rebuilds and the rest (integration)
@@ -58,7 +61,7 @@ void print_coeffs(const DerivedContacts& c) {
 }
 
 struct Options {
-  std::uint64_t replicate_x = 1, every = 0, seed = 1, profile = 0, repeat = 1;
+  std::uint64_t replicate_x = 1, every = 0, seed = 1, profile = 0, repeat = 1, rebuild_every = 0;
   double perturb = 0, ke = 1e-6;
   std::vector<std::string> overrides;
 };
@@ -87,6 +90,8 @@ Options parse_options(int argc, char** argv, int first) {
       o.profile = static_cast<std::uint64_t>(d);
     else if (s == "--repeat" && d >= 1)
       o.repeat = static_cast<std::uint64_t>(d);
+    else if (s == "--rebuild-every" && d >= 1)
+      o.rebuild_every = static_cast<std::uint64_t>(d);
     else if (s == "--perturb")
       o.perturb = d;
     else if (s == "--ke")
@@ -126,7 +131,7 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   const Periodicity box = sim.box();
   const Vec3 g = sim.gravity();
   ThreadWork work;
-  work.prepare(st.list, n, nt);
+  work.prepare(st.list, n, nt, scene.near_skin);
   // The drift across the channel since the list was built, as Simulation::step gives it.
   double yz2 = 0;
   for (std::size_t i = 0; i < n && st.list.x_at_rebuild.size() == n; ++i) {
@@ -135,9 +140,13 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
   }
   ForceLoopContext ctx{st, box, g, c.dt, work, std::sqrt(yz2)};
   StepTally tally;
-  loop->compute(ctx, &tally, nullptr);
+  loop->compute(ctx, &tally, nullptr); // makes the near list, which holds on the frozen state
+  ctx.refresh_near = false;
   const std::size_t contacts = tally.pair_contacts + tally.wall_contacts;
   const std::size_t entries = st.list.entries.size();
+  std::size_t near_entries = 0;
+  for (std::uint32_t c : work.near_count) near_entries += c;
+  std::printf("profile_near_entries %zu\n", work.near_valid ? near_entries : entries);
   // CPU time divided by the threads: the wall time of an uncontended run.
   double c0 = cpu_seconds();
   for (std::uint64_t r = 0; r < reps; ++r) loop->compute(ctx, nullptr, nullptr);
@@ -205,6 +214,7 @@ int main(int argc, char** argv) try {
   DerivedContacts c = derive_contacts(scene);
   const std::size_t n = p.size();
   Simulation sim(scene, c, std::move(p));
+  if (opt.rebuild_every) sim.set_forced_rebuild_interval(opt.rebuild_every);
   const std::uint64_t rebuilds0 = sim.neighbour_list().rebuild_count;
   StepTally tally;
   std::uint64_t done = 0;

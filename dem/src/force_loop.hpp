@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -98,13 +99,66 @@ struct ThreadWork {
   std::size_t wall_grain_count(std::size_t b, int w) const noexcept {
     return wall_grains_at[3 * b + w + 1] - wall_grains_at[3 * b + w];
   }
+  /// The near list: the list entries whose pair was, when it was made, within near_skin of
+  /// touching. Between rebuilds of the Verlet list no pair comes closer by more than its skin,
+  /// so the force loop scans all entries; the near list is the same bound for a smaller skin,
+  /// made by a scan of all entries (any evaluation with refresh_near) and held while every
+  /// grain stays within near_skin/2 (with the common streamwise shift of needs_rebuild()) of
+  /// where it was then: meanwhile the force loop scans only those, the same lanes in the same
+  /// order, so the same bits. A dense bed has 4.2 entries per grain within the default skin
+  /// and 2.8 within 0.02 of touching (2.3 touching). Block b's entries are
+  /// near[offsets[blocks[b]] .. + near_count[b]), each (entry - the block's first entry) |
+  /// (grain - the block's first grain) << 16.
+  double near_skin = 0;            ///< 0: no near list, every evaluation scans all entries
+  bool near_valid = false;         ///< made for this list and these blocks
+  std::vector<std::uint64_t> near; ///< one slot per list entry
+  std::vector<std::uint32_t> near_count;
+  /// Per grain, x - x_at_rebuild when the near list was made, in single precision: 12 bytes,
+  /// not 24, of the bytes per grain. near_eps bounds the rounding (near_holds()).
+  std::vector<std::array<float, 3>> near_at;
+  double near_eps = 0;
+  std::uint64_t near_made = 0; ///< how often the near list was made (kept across prepare())
+  /// True when the near list still holds for displacement bounds gathered during the drift
+  /// (DriftBounds of x - x_at_rebuild - near_at) or, failing that, for the exact test over
+  /// the grains (as needs_rebuild()); NaN positions fail both.
+  bool near_holds(double lo, double hi, double yz2, const Particles& p, const std::vector<Vec3>& x0,
+                  int nt) const noexcept {
+    if (!near_valid) return false;
+    const double lim = 0.5 * near_skin - near_eps;
+    if (!(lim > 0)) return false;
+    const double lim2 = (1.0 - 1e-9) * lim * lim, half = 0.5 * (hi - lo);
+    if (half * half + yz2 <= lim2) return true; // as NeighbourList::surely_within_skin
+    const long n = long(p.size());
+    const auto d = [&](long i) {
+      return p.x[i] - x0[i] - Vec3{near_at[i][0], near_at[i][1], near_at[i][2]};
+    };
+    double l = std::numeric_limits<double>::infinity(), h = -l;
+#pragma omp parallel for num_threads(nt) schedule(static) reduction(min                            \
+                                                                    : l)                           \
+    reduction(max                                                                                  \
+              : h) if (nt > 1)
+    for (long i = 0; i < n; ++i) {
+      l = std::min(l, d(i).x);
+      h = std::max(h, d(i).x);
+    }
+    const double c = 0.5 * (l + h);
+    int moved = 0;
+#pragma omp parallel for num_threads(nt) schedule(static) reduction(| : moved) if (nt > 1)
+    for (long i = 0; i < n; ++i) {
+      Vec3 e = d(i);
+      e.x -= c;
+      moved |= !(norm2(e) <= lim2);
+    }
+    return moved == 0;
+  }
+
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
 
   /// Cuts the blocks for the list as it is now: call after every rebuild or state load. The
   /// blocks depend on the list alone.
-  void prepare(const NeighbourList& nl, std::size_t n, int nt) {
+  void prepare(const NeighbourList& nl, std::size_t n, int nt, double near_skin_ = 0.0) {
     threads = std::max(1, nt);
     std::size_t widest = 0; // a block holds at least one grain, whatever its entry count
     for (std::size_t i = 0; i < n; ++i)
@@ -122,6 +176,12 @@ struct ThreadWork {
     entry_touching.assign(nl.entries.size(), 1);
     wall_touching.assign(n, 7);
     walls_screened = false;
+    // The slot's 16 bits of entry and grain within the block (kBlockGrains fits).
+    near_skin = cap < (std::size_t(1) << 16) ? near_skin_ : 0.0;
+    near_valid = false;
+    near.resize(near_skin > 0 ? nl.entries.size() : 0);
+    near_count.assign(near_skin > 0 ? blocks.size() - 1 : 0, 0);
+    near_at.resize(near_skin > 0 ? n : 0);
     pairs.resize(threads);
     walls.resize(threads);
     for (auto& b : pairs) b.reserve(cap);
@@ -159,11 +219,17 @@ struct ThreadWork {
     }
     recut();
   }
-  std::size_t block_count() const noexcept { return blocks.size() - 1; }
+  std::size_t block_count() const noexcept {
+    return blocks.size() - 1;
+  }
   /// The grains of thread k's range. The integration loops use the same ranges, so a thread
   /// finds its grains' positions, velocities and forces in its own cache.
-  std::size_t first_grain(int k) const noexcept { return blocks[cut[k]]; }
-  std::size_t end_grain(int k) const noexcept { return blocks[cut[k + 1]]; }
+  std::size_t first_grain(int k) const noexcept {
+    return blocks[cut[k]];
+  }
+  std::size_t end_grain(int k) const noexcept {
+    return blocks[cut[k + 1]];
+  }
   /// f(i) for the grains of the ranges thread tid of got takes (all of them when OpenMP gave
   /// fewer threads than asked for, the first ones take the missing ranges).
   template <class F>
@@ -211,6 +277,9 @@ struct ForceLoopContext {
   /// and every block meets every wall.
   double transverse_drift = std::numeric_limits<double>::infinity();
   const HalfKick* kick = nullptr; ///< the step's second half kick, or none (forces only)
+  /// Scan every list entry and make the near list anew (ThreadWork::near); else the near list
+  /// is scanned, when it is valid.
+  bool refresh_near = true;
 };
 
 class ForceLoop {
@@ -270,7 +339,15 @@ private:
     const ThreadWork* const screen =
         work.walls_screened && ctx.transverse_drift <= 0.5 * ctx.state.list.skin ? &work : nullptr;
     if (!work.walls_screened) screen_walls(ctx);
-#pragma omp parallel num_threads(nt) if (nt > 1)
+    // All entries, and the near list made from them; or the near list alone.
+    const bool use_near = work.near_skin > 0;
+    const bool full = !use_near || ctx.refresh_near || !work.near_valid;
+    const Vec3* const x0 = ctx.state.list.x_at_rebuild.size() == ctx.state.particles.size()
+                               ? ctx.state.list.x_at_rebuild.data()
+                               : nullptr;
+    const bool make_near = use_near && full && x0;
+    double spread = 0; // largest |x - x0|_1 of a grain: the rounding of near_at (near_eps)
+#pragma omp parallel num_threads(nt) if (nt > 1) reduction(max : spread)
     {
       // Fewer threads than asked for (a thread limit): the first takes the missing ranges.
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
@@ -280,7 +357,8 @@ private:
         const std::size_t hi = work.blocks[b1];
         work.kept[k].clear();
         for (std::size_t b = b1; b-- > b0;)
-          block<Measure>(ctx, b, tid, hi, screen, work.kept[k], partial, records);
+          block<Measure>(ctx, b, tid, hi, screen, full, make_near ? x0 : nullptr, spread,
+                         work.kept[k], partial, records);
         if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
       }
       if (nt > 1) {
@@ -290,6 +368,13 @@ private:
       }
       if (ctx.kick) // each range's forces are complete now (with threads: after the gather)
         for (int k = tid; k < nt; k += got) kick(ctx, work.first_grain(k), work.end_grain(k));
+    }
+    if (full) {
+      work.near_valid = make_near;
+      work.near_made += make_near;
+      // A float holds x - x0 to 2^-24 relative in each component: 2^-23 of the 1-norm bounds
+      // the error's length (the margin covers the subtraction's rounding).
+      work.near_eps = 0x1p-23 * spread + 1e-300;
     }
     if (nt > 1) work.rebalance();
     if constexpr (Measure) {
@@ -322,8 +407,9 @@ private:
   /// kept in `kept` beyond it.
   template <bool Measure>
   void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t hi,
-             const ThreadWork* screen, std::vector<ThreadWork::Reaction>& kept,
-             std::vector<Partial>& partial, const std::vector<ContactRecord>* records) {
+             const ThreadWork* screen, bool full, const Vec3* near_x0, double& spread,
+             std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,
+             const std::vector<ContactRecord>* records) {
     Particles& p = ctx.state.particles;
     NeighbourList& nl = ctx.state.list;
     ThreadWork& work = ctx.work;
@@ -335,7 +421,8 @@ private:
     std::vector<ContactRecord>* const rec = Measure && records ? &part->records : nullptr;
     ContactBatch& pb = work.pairs[tid];
     ContactBatch& wb = work.walls[tid];
-    const std::size_t n = find_pairs(p, nl, pb, work.entry_touching.data(), i0, i1, L, W);
+    const std::size_t n = full ? find_pairs<true>(p, nl, work, pb, b, near_x0, spread, L, W)
+                               : find_pairs<false>(p, nl, work, pb, b, nullptr, spread, L, W);
     load_pairs(p, nl, pb, n);
     const std::size_t m =
         find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), screen, b, i0, i1, W);
@@ -362,6 +449,10 @@ private:
     double x[3], y[3];
     Shifts(double L, double W) noexcept : x{-L, 0.0, L}, y{-W, 0.0, W} {}
   };
+  static Vec3 image(const Vec3& xj, int sx, int sy, const Shifts& s) noexcept {
+    if constexpr (SideWalls) return {xj.x + s.x[sx + 1], xj.y, xj.z};
+    return {xj.x + s.x[sx + 1], xj.y + s.y[sy + 1], xj.z};
+  }
   static Vec3 image(const Vec3& xj, const PairEntry& en, const Shifts& s) noexcept {
     if constexpr (SideWalls) return {xj.x + s.x[en.sx + 1], xj.y, xj.z};
     return {xj.x + s.x[en.sx + 1], xj.y + s.y[en.sy + 1], xj.z};
@@ -397,12 +488,17 @@ private:
     work.walls_screened = true;
   }
 
-  /// Pass 1: the touching list entries of grains [i0, i1) become lanes (their entry and grain;
-  /// every entry is written, the count advances only for touching ones); the entries whose
+  /// Pass 1: the touching list entries of block b become lanes (their entry and grain; every
+  /// entry scanned is written, the count advances only for touching ones); the entries whose
   /// contact just ended get their spring reset. Returns the number of lanes.
-  CHUTE_PASS std::size_t find_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                    std::uint8_t* was, std::size_t i0, std::size_t i1, double L,
-                                    double W) const noexcept {
+  /// `Full`: every entry of the block's grains is scanned, and with `near_x0` (the rebuild
+  /// positions) the block's near list is made on the way (ThreadWork::near; `spread` gathers
+  /// the largest |x - x0|_1); else only the near list's entries: the same lanes, since no
+  /// other entry can be touching.
+  template <bool Full>
+  CHUTE_PASS std::size_t find_pairs(const Particles& p, NeighbourList& nl, ThreadWork& work,
+                                    ContactBatch& b, std::size_t blk, const Vec3* near_x0,
+                                    double& spread, double L, double W) const noexcept {
     // Raw pointers in registers: the flag stores (bytes) could alias any vector's bookkeeping,
     // which the compiler would otherwise reload on every entry.
     ContactBatch::Lane* const lane = b.lane.data();
@@ -411,31 +507,67 @@ private:
     const double* const R = p.r.data();
     const PairEntry* const E = nl.entries.data();
     const std::uint32_t* const off = nl.offsets.data();
+    std::uint8_t* const was = work.entry_touching.data();
+    const std::size_t i0 = work.blocks[blk], i1 = work.blocks[blk + 1];
+    const std::uint32_t e0 = off[i0];
+    std::uint64_t* const near = work.near.data() + (work.near.empty() ? 0 : e0);
     // Locals, not members: the flag stores could alias *this, and the compiler would reload.
     const Shifts shifts(L, W);
     [[maybe_unused]] const double r = r_, rs2 = rs_ * rs_;
+    const double ns = work.near_skin, near2 = (rs_ + ns) * (rs_ + ns);
     [[maybe_unused]] Vec3* const H = nl.history.data();
-    std::size_t n = 0;
-    for (std::size_t i = i0; i < i1; ++i) {
-      const Vec3 xi = X[i];
-      [[maybe_unused]] const double ri = Uniform ? r : R[i];
-      const std::uint32_t e1 = off[i + 1];
-      for (std::uint32_t e = off[i]; e < e1; ++e) {
-        const PairEntry en = E[e];
-        const std::uint32_t j = en.j;
-        const Vec3 d = xi - image(X[j], en, shifts);
-        [[maybe_unused]] const double rs = Uniform ? 0.0 : ri + R[j];
-        const bool touching = !(norm2(d) >= (Uniform ? rs2 : rs * rs)); // NaN counts: tripwire
-        // The lane's geometry is kept (pass 1b would compute the same bits again).
-        lane[n] = {e, std::uint32_t(i), j};
-        dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
-        n += touching;
-        if constexpr (Tangential::kHasHistory) {
-          // A contact that just ended: rare, so a branch the predictor gets right.
-          if (was[e] > std::uint8_t(touching)) [[unlikely]]
-            H[e] = Vec3{};
-          was[e] = touching;
+    std::size_t n = 0, m = 0;
+    // One entry: its lane, and with Full whether it goes into the near list.
+    const auto visit = [&](std::uint32_t e, std::size_t i, const Vec3& xi, double ri,
+                           std::uint32_t slot, std::uint32_t j, int sx, int sy) {
+      const Vec3 d = xi - image(X[j], sx, sy, shifts);
+      [[maybe_unused]] const double rs = Uniform ? 0.0 : ri + R[j];
+      const double d2 = norm2(d);
+      const bool touching = !(d2 >= (Uniform ? rs2 : rs * rs)); // NaN counts: tripwire
+      // The lane's geometry is kept (pass 1b would compute the same bits again).
+      lane[n] = {e, std::uint32_t(i), j};
+      dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
+      n += touching;
+      if constexpr (Full) {
+        if (near_x0) {
+          near[m] =
+              std::uint64_t(slot | std::uint32_t(sx + 1) << 23 | std::uint32_t(sy + 1) << 25) |
+              std::uint64_t(j) << 32;
+          m += !(d2 >= (Uniform ? near2 : (rs + ns) * (rs + ns)));
         }
+      }
+      if constexpr (Tangential::kHasHistory) {
+        // A contact that just ended: rare, so a branch the predictor gets right.
+        if (was[e] > std::uint8_t(touching)) [[unlikely]]
+          H[e] = Vec3{};
+        was[e] = touching;
+      }
+    };
+    if constexpr (Full) {
+      double far = 0;
+      for (std::size_t i = i0; i < i1; ++i) {
+        const Vec3 xi = X[i];
+        [[maybe_unused]] const double ri = Uniform ? r : R[i];
+        const std::uint32_t e1 = off[i + 1], g = std::uint32_t(i - i0) << 16;
+        for (std::uint32_t e = off[i]; e < e1; ++e) {
+          const PairEntry en = E[e];
+          visit(e, i, xi, ri, (e - e0) | g, en.j, en.sx, en.sy);
+        }
+        if (near_x0) {
+          const Vec3 a = xi - near_x0[i];
+          work.near_at[i] = {float(a.x), float(a.y), float(a.z)};
+          far = std::max(far, std::abs(a.x) + std::abs(a.y) + std::abs(a.z));
+        }
+      }
+      if (near_x0) work.near_count[blk] = std::uint32_t(m);
+      spread = std::max(spread, far);
+    } else {
+      for (std::uint32_t k = 0, k1 = work.near_count[blk]; k < k1; ++k) {
+        const std::uint64_t q = near[k];
+        const std::uint32_t slot = std::uint32_t(q);
+        const std::size_t i = i0 + ((slot >> 16) & 0x7fu);
+        visit(e0 + (slot & 0xffffu), i, X[i], Uniform ? r : R[i], slot, std::uint32_t(q >> 32),
+              int((slot >> 23) & 3u) - 1, int((slot >> 25) & 3u) - 1);
       }
     }
     return n;

@@ -61,6 +61,7 @@ const std::vector<KeySpec>& schema() {
       {"contact.steps_per_collision", Kind::Real, "50", 5, 1e5, false, false, {}, "dt = t_c,min / steps_per_collision"},
       {"contact.dt", Kind::Real, "", 0, kInf, true, false, {}, "explicit time step; must be <= t_c,min/5 (stability)"},
       {"contact.skin", Kind::Real, "0.2", 0, 2, true, false, {}, "Verlet-list skin [D]"},
+      {"contact.near_skin", Kind::Real, "0.02", 0, 2, false, false, {}, "skin of the near list, the Verlet entries within it of touching, which the force loop scans between its refreshes [D]; 0: scan the whole Verlet list every step (same results, the cost only)"},
       {"contact.limit_damping", Kind::Bool, "true", 0, 0, false, false, {}, "clamp the normal force at zero (no attractive dashpot force at separation; LAMMPS limit_damping)"},
       {"contact.force_loop", Kind::String, "\"auto\"", 0, 0, false, false, {"auto", "general"}, "auto: the variant the scene's effects need; general: always the full frictional loop (tests)"},
       {"contact.calibrate_discrete", Kind::Bool, "true", 0, 0, false, false, {}, "tune gamma_n and k_t so the measured e_n, beta_0 at this dt equal the targets"},
@@ -343,6 +344,7 @@ Scene parse_scene(const std::string& text, const std::string& origin,
   s.steps_per_collision = get_real(t, "contact.steps_per_collision");
   s.dt = get_opt(t, "contact.dt");
   s.skin = get_real(t, "contact.skin");
+  s.near_skin = get_real(t, "contact.near_skin");
   s.calibrate_discrete = t.at_path("contact.calibrate_discrete").value_or(true);
   s.limit_damping = t.at_path("contact.limit_damping").value_or(true);
   s.force_loop = t.at_path("contact.force_loop").value_or<std::string>("auto");
@@ -374,6 +376,9 @@ Scene parse_scene(const std::string& text, const std::string& origin,
 
   // Cross-key rules: the neighbour search needs at least three cells across each periodic
   // direction (so a pair is seen through one image only), and a wall channel must hold a grain.
+  if (s.near_skin > s.skin)
+    throw InputError(out_of_range_message("contact.near_skin", std::to_string(s.near_skin),
+                                          "[0, contact.skin = " + std::to_string(s.skin) + "]"));
   const double cell = 1.0 + s.skin;
   if (s.length < 3.0 * cell)
     throw InputError(out_of_range_message("geometry.length", std::to_string(s.length),

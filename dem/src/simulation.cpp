@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -48,14 +49,15 @@ void Simulation::rebuild_list() {
 }
 
 void Simulation::prepare_threads() {
-  work_->prepare(state_.list, state_.particles.size(), threads_);
+  work_->prepare(state_.list, state_.particles.size(), threads_, scene_.near_skin);
   work_for_rebuild_ = state_.list.rebuild_count;
 }
 
 void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
-                                double transverse_drift, const HalfKick* kick) {
+                                double transverse_drift, const HalfKick* kick, bool refresh_near) {
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
-  ForceLoopContext ctx{state_, box_, gravity_, contacts_.dt, *work_, transverse_drift, kick};
+  ForceLoopContext ctx{state_,           box_, gravity_,    contacts_.dt, *work_,
+                       transverse_drift, kick, refresh_near};
   loop_->compute(ctx, tally, records);
 }
 
@@ -70,11 +72,15 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
   const bool bounds = x0.size() == p.size();
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
+  // The same bounds for the near list (ThreadWork::near), from where it was made.
+  double near_lo = lo, near_hi = hi, near_yz2 = 0.0;
   // One pass over the grains per half step (spins in the same pass: one sweep of memory, not
   // two); a scene without rotation has no spin code in its loops. Each thread takes the grains
   // of its force-loop range (ThreadWork), whose data are then in its own cache.
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
   const ThreadWork& work = *work_;
+  const std::array<float, 3>* const near_at =
+      bounds && work.near_valid ? work.near_at.data() : nullptr;
   // One grain size: 1/m and 1/I are constants (the values every grain holds: the same bits).
   // The loop's grain decides, so the kicks take the force loop's path. Plain doubles, not a
   // HalfKick, go into the parallel region: GCC passes those by value, and a shared struct was
@@ -82,7 +88,10 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const UniformGrain* const grain = loop_->grain();
   const double hm = grain ? h * grain->inv_m : 0.0, hw = grain ? h * grain->inv_i : 0.0;
   const auto first_half = [&]<bool Spin, bool Uniform>() {
-#pragma omp parallel num_threads(nt) if (nt > 1) reduction(min : lo) reduction(max : hi, yz2)
+#pragma omp parallel num_threads(nt) if (nt > 1) reduction(min                                     \
+                                                           : lo, near_lo)                          \
+    reduction(max                                                                                  \
+              : hi, yz2, near_hi, near_yz2)
     {
       const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
       work.for_grains_of(tid, got, [&](std::size_t i) {
@@ -93,6 +102,13 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
           lo = std::min(lo, d.x);
           hi = std::max(hi, d.x);
           yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
+          if (near_at) {
+            const std::array<float, 3>& a = near_at[i];
+            const double ex = d.x - a[0], ey = d.y - a[1], ez = d.z - a[2];
+            near_lo = std::min(near_lo, ex);
+            near_hi = std::max(near_hi, ex);
+            near_yz2 = std::max(near_yz2, ey * ey + ez * ez);
+          }
         }
       });
     }
@@ -121,8 +137,12 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
                                      : std::numeric_limits<double>::infinity();
   // The second half kick: the force loop's, each thread on its own grains once their forces
   // are complete (no parallel region of its own; HalfKick::apply, as above).
+  // The near list holds unless the Verlet list was rebuilt (new entries, new blocks) or some
+  // grain may have moved more than near_skin/2 since it was made.
+  const bool near_holds =
+      !rebuild && near_at && work.near_holds(near_lo, near_hi, near_yz2, p, x0, nt);
   const HalfKick kick{h, hm, hw};
-  compute_forces(tally, records, transverse, &kick);
+  compute_forces(tally, records, transverse, &kick, !near_holds);
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }
@@ -164,6 +184,10 @@ double Simulation::mean_velocity_x() const noexcept {
     m += p.m[i];
   }
   return m > 0 ? mv / m : 0.0;
+}
+
+std::uint64_t Simulation::near_list_builds() const noexcept {
+  return work_->near_made;
 }
 
 void Simulation::load_state(EngineState s) {

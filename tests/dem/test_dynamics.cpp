@@ -169,6 +169,39 @@ TEST_CASE("rebuilding the list every step or every 20 steps gives the same traje
   CHECK(worst < 1e-10);
 }
 
+TEST_CASE("the near list scans fewer entries and gives the whole list's bits", "[dem][near]") {
+  // An agitated bed: grains collide, part and slide, so the near list (entries within
+  // contact.near_skin of touching) is made again and again between Verlet rebuilds. Scanning it
+  // instead of the whole list must change no bit; a contact it missed would change many.
+  for (const bool walls : {false, true}) {
+    auto base = test::small_box(6, 2.0, 25) + std::vector<std::string>{"initial.speed=2"};
+    if (walls) base.push_back("geometry.width=6");
+    const auto with = test::scene(base);
+    const auto without = test::scene(base + std::vector<std::string>{"contact.near_skin=0"});
+    auto a = make(with, dem::make_initial_packing(with));
+    auto b = make(without, dem::make_initial_packing(without));
+    const int steps = 1500;
+    a.run(steps);
+    b.run(steps);
+    INFO((walls ? "side walls" : "periodic in y")
+         << ": near list made " << a.near_list_builds() << " times, Verlet list built "
+         << a.neighbour_list().rebuild_count << " times in " << steps << " steps");
+    CHECK(b.near_list_builds() == 0);
+    CHECK(a.near_list_builds() > a.neighbour_list().rebuild_count); // refreshed between rebuilds
+    CHECK(a.near_list_builds() < steps / 4);                        // and scanned meanwhile
+    CHECK(a.neighbour_list().rebuild_count == b.neighbour_list().rebuild_count);
+    const auto same = [](const dem::Vec3& u, const dem::Vec3& v) {
+      return u.x == v.x && u.y == v.y && u.z == v.z;
+    };
+    const auto &pa = a.particles(), &pb = b.particles();
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < pa.size(); ++i)
+      differ += !same(pa.x[i], pb.x[i]) || !same(pa.v[i], pb.v[i]) || !same(pa.w[i], pb.w[i]) ||
+                pa.img_x[i] != pb.img_x[i];
+    CHECK(differ == 0);
+  }
+}
+
 TEST_CASE("a fast plug does not rebuild the list; a sheared one rebuilds at the shear's rate",
           "[dem][periodic]") {
   // A square layer of touching grains on a frictionless flat base, all sliding at U = 20 along

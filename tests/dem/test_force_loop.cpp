@@ -150,7 +150,7 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
   std::uint64_t prepared_for = ~0ull;
   const auto engine_forces = [&](dem::EngineState& s, std::uint64_t list) {
     if (list != prepared_for)
-      work.prepare(s.list, s.particles.size(), threads), prepared_for = list;
+      work.prepare(s.list, s.particles.size(), threads, scene.near_skin), prepared_for = list;
     dem::ForceLoopContext ctx{s, box, g, c.dt, work};
     loop.compute(ctx, nullptr, nullptr);
   };
@@ -166,7 +166,7 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
   dem::Simulation stepped(scene, c, dem::make_initial_packing(scene));
   stepped.load_state(engine);
   dem::ThreadWork work_m; // it remembers which contacts were touching: one per state
-  work_m.prepare(measured.list, measured.particles.size(), threads);
+  work_m.prepare(measured.list, measured.particles.size(), threads, scene.near_skin);
   dem::ForceLoopContext ctx_m{measured, box, g, c.dt, work_m};
   loop.compute(ctx_m, &out.tally, nullptr);
   reference_forces<Tangential, SideWalls>(reference, pair, wall, box, g, c.dt, out.pairs,
@@ -303,7 +303,7 @@ TEST_CASE("the wall screen skips far blocks and gives way when grains cross the 
   const dem::Periodicity box = sim.box();
   const dem::Vec3 g = sim.gravity();
   dem::ThreadWork work;
-  work.prepare(s.list, s.particles.size(), 1);
+  work.prepare(s.list, s.particles.size(), 1, scene.near_skin);
   const auto walls_met = [&](double drift) {
     dem::ForceLoopContext ctx{s, box, g, c.dt, work, drift};
     dem::StepTally t;

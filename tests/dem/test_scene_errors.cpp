@@ -63,6 +63,10 @@ TEST_CASE("values out of range are refused with the allowed range", "[dem][scene
   CHECK_THAT(error_of({"geometry.holdup=nan"}), Contains("geometry.holdup = nan"));
   CHECK_THAT(error_of({"geometry.width=\"closed\""}), Contains("\"periodic\""));
   CHECK_THAT(error_of({"output.diagnostics=[\"fields\", \"magic\"]"}), Contains("\"magic\""));
+  CHECK_THAT(error_of({"contact.near_skin=0.3"}),
+             Contains("contact.near_skin = 0.3") && Contains("contact.skin = 0.2"));
+  CHECK_THAT(error_of({"contact.near_skin=-0.01"}), Contains("contact.near_skin = -0.01"));
+  CHECK(error_of({"contact.near_skin=0.2"}).empty());
 }
 
 TEST_CASE("a time step above the stability limit is refused", "[dem][scene]") {
@@ -103,7 +107,8 @@ TEST_CASE("a seeded mutation fuzzer over scene files finds no crash or unhandled
   const std::vector<std::string> keys = {"geometry.length", "geometry.width", "geometry.holdup",
       "geometry.angle_deg", "grain.restitution", "grain.friction", "wall.restitution",
       "contact.stiffness", "contact.steps_per_collision", "contact.dt", "run.seed",
-      "run.duration", "output.diagnostics", "bogus.key", "grain.bogus", "contact.skin"};
+      "run.duration", "output.diagnostics", "bogus.key", "grain.bogus", "contact.skin",
+      "contact.near_skin"};
   int accepted = 0, refused = 0;
   for (int k = 0; k < 10000; ++k) {
     std::string text = base;

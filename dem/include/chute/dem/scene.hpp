@@ -35,6 +35,7 @@ struct Scene {
   double steps_per_collision = 50.0;     ///< dt = t_c,min / steps_per_collision
   std::optional<double> dt;              ///< explicit time step (overrides steps_per_collision)
   double skin = 0.2;                     ///< Verlet skin [D]
+  double near_skin = 0.02;               ///< skin of the near list inside the Verlet list [D]; 0: none
   bool calibrate_discrete = true;        ///< tune gamma_n, k_t so the *measured* e, beta hit targets
   bool limit_damping = true;             ///< clamp F_n >= 0 (see normal_spring_dashpot.hpp)
   std::string force_loop = "auto";       ///< "auto" | "general" (the full frictional variant)

@@ -93,11 +93,15 @@ public:
   /// Rebuild the list every `n` steps instead of by the skin criterion (tests); 0 = skin.
   void set_forced_rebuild_interval(std::uint64_t n) noexcept { forced_rebuild_ = n; }
   int threads() const noexcept { return threads_; }
+  /// How often the force loop made its near list (contact.near_skin; 0 when it has none).
+  std::uint64_t near_list_builds() const noexcept;
 
 private:
   /// `transverse_drift`: the largest y-z displacement since the list was built (ForceLoopContext).
+  /// `refresh_near`: scan the whole Verlet list and make the near list anew (ThreadWork).
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
-                      double transverse_drift, const HalfKick* kick = nullptr);
+                      double transverse_drift, const HalfKick* kick = nullptr,
+                      bool refresh_near = true);
   void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
   void select_force_loop(); // for the scene's effects and the grains' sizes
