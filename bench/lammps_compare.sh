@@ -9,7 +9,8 @@
 #      chute ensemble with perturbed initial velocities (the noise of one trajectory)
 #   3. profile: the force loop timed alone (ns per contact), list rebuilds, the rest; LAMMPS's own
 #      timing breakdown (ns per pair contact); perf's hottest symbols when perf works
-#   4. only what a scene calls for: frictionless, no side walls, no / fewer field diagnostics
+#   4. only what a scene calls for: frictionless, no side walls, no / fewer field diagnostics;
+#      and the near list's worth (whole_list: contact.near_skin = 0)
 #   5. throughput and memory vs N, 1e3 .. 1e6 (a settled 20 x 6.8 cell replicated along x)
 #
 # One command (on an idle machine; ~17 core-minutes, ~13 min elapsed, measured 2026-12-18):
@@ -279,7 +280,7 @@ fi
 # --- 4. only what a scene calls for ---
 if [ "$VARIANTS" = 1 ]; then
   declare -A SP
-  VLIST=(full frictionless periodic_y sized_grains)
+  VLIST=(full frictionless periodic_y sized_grains whole_list)
   for rep in $(seq "$REPS"); do
     pin_to $((rep - 1))
     for v in "${VLIST[@]}"; do
@@ -287,6 +288,7 @@ if [ "$VARIANTS" = 1 ]; then
       [ $v = frictionless ] && extra=(grain.friction=0 wall.friction=0)
       [ $v = periodic_y ] && extra=('geometry.width="periodic"' geometry.y_period=$W)
       [ $v = sized_grains ] && extra=('contact.force_loop="general"') # reads r, m per grain
+      [ $v = whole_list ] && extra=(contact.near_skin=0) # scans every Verlet entry, every step
       chute_run "$WORK/var_${v}_$rep.txt" "$DATA" "$STEPS" "${SCENE[@]}" "${extra[@]}" run.threads=1
       SP[$v]+=" $(val particle_steps_per_s "$WORK/var_${v}_$rep.txt")"
     done
@@ -365,6 +367,17 @@ if [ -n "$SCALE" ]; then
     prev_n=$n; prev_r=$r
   done
   [ -n "${marg:-}" ] && { say ""; say "Marginal memory between the two largest N (chute): $marg B per grain (target: <= 500 B/grain at 1e6; LAMMPS ~1.1 kB quoted in the issue)."; }
+  # These short runs from rest never rebuild the Verlet list, and a rebuild holds the old list
+  # and the new one at once: the peak of a flowing run. So the largest N again, rebuilt every
+  # 50 steps (same physics; the list is only rebuilt more often).
+  o=$WORK/scale_rebuild.txt
+  pin_to 0
+  chute_run "$o" "$CELL" 120 --replicate-x "$K" --rebuild-every 50 "${SCENE[@]}" \
+    geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
+  PINCMD=""
+  r=$(rss_kb "$o.time")
+  say ""
+  say "With list rebuilds (N = $n, 120 steps, the Verlet list rebuilt every 50: \`--rebuild-every 50\`): chute peak RSS $((r / 1024)) MiB, **$((r * 1024 / n)) B/grain**: the figure to hold against the target, since a flowing run rebuilds."
 fi
 say ""
 say "Load average at the end: $(cut -d' ' -f1-3 /proc/loadavg). Raw outputs: $WORK. This table: $MD"

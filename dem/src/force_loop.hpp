@@ -156,6 +156,26 @@ struct ThreadWork {
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
 
+  /// v with exactly `size` elements (their values to be set), never the old and the new array
+  /// at once: a vector grown by resize() doubles its capacity, and assign() allocates the new
+  /// array before freeing the old. These arrays scale with the list, 12 bytes an entry.
+  template <class T>
+  static void refit(std::vector<T>& v, std::size_t size) {
+    if (size > v.capacity() || size < v.capacity() / 2) std::vector<T>().swap(v);
+    if (size > v.capacity()) v.reserve(size + size / 16); // the next lists differ by a few %
+    v.resize(size);
+  }
+
+  /// Frees what prepare() makes for one list (per entry: the touching flags and the near
+  /// list), before the list is rebuilt: the rebuild holds the old list and the new one at
+  /// once, the run's peak of memory.
+  void release_list_arrays() {
+    std::vector<std::uint8_t>().swap(entry_touching);
+    std::vector<std::uint64_t>().swap(near);
+    std::vector<std::array<float, 3>>().swap(near_at);
+    near_valid = false;
+  }
+
   /// Cuts the blocks for the list as it is now: call after every rebuild or state load. The
   /// blocks depend on the list alone.
   void prepare(const NeighbourList& nl, std::size_t n, int nt, double near_skin_ = 0.0) {
@@ -173,15 +193,16 @@ struct ThreadWork {
       weight.push_back(double(nl.offsets[i1] - nl.offsets[i0] + (i1 - i0)));
       i0 = i1;
     }
-    entry_touching.assign(nl.entries.size(), 1);
+    refit(entry_touching, nl.entries.size());
+    std::fill(entry_touching.begin(), entry_touching.end(), std::uint8_t(1));
     wall_touching.assign(n, 7);
     walls_screened = false;
     // The slot's 16 bits of entry and grain within the block (kBlockGrains fits).
     near_skin = cap < (std::size_t(1) << 16) ? near_skin_ : 0.0;
     near_valid = false;
-    near.resize(near_skin > 0 ? nl.entries.size() : 0);
+    refit(near, near_skin > 0 ? nl.entries.size() : 0);
     near_count.assign(near_skin > 0 ? blocks.size() - 1 : 0, 0);
-    near_at.resize(near_skin > 0 ? n : 0);
+    refit(near_at, near_skin > 0 ? n : 0);
     pairs.resize(threads);
     walls.resize(threads);
     for (auto& b : pairs) b.reserve(cap);

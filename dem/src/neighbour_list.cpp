@@ -71,11 +71,71 @@ bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const n
   return half * half + yz2 <= (1.0 - 1e-9) * 0.25 * skin * skin;
 }
 
+void NeighbourList::carry_history(const std::vector<std::uint32_t>& new_offsets,
+                                  const std::vector<PairEntry>& new_entries) {
+  // In place, so a rebuild holds one history array, not two (at 1e6 grains, 100 B a grain).
+  // Both lists are sorted by (grain, entry_less), so a surviving pair's old slot a and new
+  // slot b grow together: a < a' gives b < b'. Moving the springs that go down (b < a) in
+  // ascending order never overwrites a spring still to move (one at b would have to come from
+  // below a and go above b, against the order), nor do those going up (b > a) in descending
+  // order; then the new pairs' slots are cleared. A grown list grows its capacity by a
+  // sixteenth at a time, so most rebuilds allocate nothing.
+  const std::size_t n = new_offsets.size() - 1, m = new_entries.size();
+  if (m > history.size()) {
+    if (m > history.capacity()) history.reserve(m + m / 16);
+    history.resize(m);
+  }
+  // The (old, new) slots of grain i's surviving pairs, ascending or descending.
+  const auto pairs_of = [&](std::size_t i, bool ascending, auto&& f) {
+    const std::uint32_t a0 = offsets[i], a1 = offsets[i + 1];
+    const std::uint32_t b0 = new_offsets[i], b1 = new_offsets[i + 1];
+    if (ascending) {
+      for (std::uint32_t a = a0, b = b0; a < a1 && b < b1;) {
+        if (entry_less(entries[a], new_entries[b]))
+          ++a;
+        else if (entry_less(new_entries[b], entries[a]))
+          ++b;
+        else
+          f(a++, b++);
+      }
+    } else {
+      for (std::uint32_t a = a1, b = b1; a > a0 && b > b0;) {
+        if (entry_less(entries[a - 1], new_entries[b - 1]))
+          --b;
+        else if (entry_less(new_entries[b - 1], entries[a - 1]))
+          --a;
+        else
+          f(--a, --b);
+      }
+    }
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    pairs_of(i, true, [&](std::uint32_t a, std::uint32_t b) {
+      if (b < a) history[b] = history[a];
+    });
+  for (std::size_t i = n; i-- > 0;)
+    pairs_of(i, false, [&](std::uint32_t a, std::uint32_t b) {
+      if (b > a) history[b] = history[a];
+    });
+  // The new pairs: every slot of the new list that no surviving pair moved into.
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t next = new_offsets[i];
+    pairs_of(i, true, [&](std::uint32_t, std::uint32_t b) {
+      while (next < b) history[next++] = Vec3{};
+      ++next;
+    });
+    while (next < new_offsets[i + 1]) history[next++] = Vec3{};
+  }
+  history.resize(m);
+}
+
 void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, bool keep_history,
                             int threads) {
   threads = std::max(1, threads);
   skin = skin_;
   const std::size_t n = p.size();
+  // Not read until it is set at the end: freed while the old and the new list are both held.
+  std::vector<Vec3>().swap(x_at_rebuild);
   // Wrap into the periodic box; the image counters keep unwrapped positions recoverable.
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (std::size_t i = 0; i < n; ++i) {
@@ -111,24 +171,30 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     iz = static_cast<std::int64_t>(std::floor(x.z / g.cz));
     iz = std::clamp<std::int64_t>(iz, -kZOffset + 1, (std::int64_t(1) << 40));
   };
-  keyed_.resize(n);
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-  for (std::size_t i = 0; i < n; ++i) {
-    int ix, iy;
-    std::int64_t iz;
-    cell_of(p.x[i], ix, iy, iz);
-    keyed_[i] = {g.key(ix, iy, iz), static_cast<std::uint32_t>(i)};
-  }
-  std::sort(keyed_.begin(), keyed_.end());
-  // Occupied cells: the unique keys with their ranges in keyed_.
+  // The grains sorted by cell; the keyed pairs are dropped before the new list is made, which
+  // is the rebuild's peak of memory (the old list and the new one are both held then).
+  std::vector<std::uint32_t> by_cell(n);
   std::vector<std::int64_t> cell_keys;
-  std::vector<std::uint32_t> cell_start;
-  for (std::size_t a = 0; a < n; ++a)
-    if (a == 0 || keyed_[a].first != keyed_[a - 1].first) {
-      cell_keys.push_back(keyed_[a].first);
-      cell_start.push_back(static_cast<std::uint32_t>(a));
+  std::vector<std::uint32_t> cell_start; // occupied cells: their keys and ranges in by_cell
+  {
+    std::vector<std::pair<std::int64_t, std::uint32_t>> keyed(n);
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      int ix, iy;
+      std::int64_t iz;
+      cell_of(p.x[i], ix, iy, iz);
+      keyed[i] = {g.key(ix, iy, iz), static_cast<std::uint32_t>(i)};
     }
-  cell_start.push_back(static_cast<std::uint32_t>(n));
+    std::sort(keyed.begin(), keyed.end());
+    for (std::size_t a = 0; a < n; ++a) {
+      by_cell[a] = keyed[a].second;
+      if (a == 0 || keyed[a].first != keyed[a - 1].first) {
+        cell_keys.push_back(keyed[a].first);
+        cell_start.push_back(static_cast<std::uint32_t>(a));
+      }
+    }
+    cell_start.push_back(static_cast<std::uint32_t>(n));
+  }
 
   // Each grain's entries depend on nothing but the grain: threads take contiguous ranges and
   // their parts are joined in order, so the list is the serial one.
@@ -159,7 +225,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
           if (it == cell_keys.end() || *it != key) continue;
           const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
           for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
-            const std::uint32_t j = keyed_[a].second;
+            const std::uint32_t j = by_cell[a];
             if (j <= i) continue;
             const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
             const double cut = p.r[i] + p.r[j] + skin;
@@ -209,22 +275,13 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
   }
 
   if (keep_history) {
-    std::vector<Vec3> new_history(new_entries.size());
-    if (offsets.size() == n + 1 && history.size() == entries.size()) {
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-      for (std::size_t i = 0; i < n; ++i) { // both sides sorted by (j, kx, ky): merge
-        std::uint32_t a = offsets[i], b = new_offsets[i];
-        while (a < offsets[i + 1] && b < new_offsets[i + 1]) {
-          if (entry_less(entries[a], new_entries[b]))
-            ++a;
-          else if (entry_less(new_entries[b], entries[a]))
-            ++b;
-          else
-            new_history[b++] = history[a++];
-        }
-      }
+    if (offsets.size() == n + 1 && history.size() == entries.size())
+      carry_history(new_offsets, new_entries);
+    else { // the first list: room for the next ones, which differ by a few %
+      std::vector<Vec3>().swap(history);
+      history.reserve(new_entries.size() + new_entries.size() / 16);
+      history.assign(new_entries.size(), Vec3{});
     }
-    history = std::move(new_history);
   } else {
     history.clear();
   }

@@ -722,7 +722,7 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
     write_particles(f.id(), pending_);
     {
       h5::Handle cg = h5::create_group(f.id(), "checkpoint");
-      io::save_engine_state(cg.id(), sim_->save_state());
+      io::save_engine_state(cg.id(), sim_->state());
       h5::Handle dg = h5::create_group(cg.id(), "driver");
       h5::attr(dg.id(), "steady", ds_.steady);
       h5::attr(dg.id(), "steady_since", ds_.steady_since);

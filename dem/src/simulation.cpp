@@ -44,6 +44,7 @@ std::string Simulation::force_loop_name() const {
 }
 
 void Simulation::rebuild_list() {
+  work_->release_list_arrays(); // remade by prepare_threads() for the new list
   if (spatial_order_due(state_, box_, scene_.skin)) spatial_order(state_, box_, scene_.skin);
   state_.list.rebuild(state_.particles, box_, scene_.skin, loop_->has_history(), threads_);
 }

@@ -1,13 +1,39 @@
 #include "chute/dem/spatial_order.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include "chute/dem/simulation.hpp"
 
 namespace chute::dem {
 namespace {
+
+/// v[k] = v[from[k]] for every k, following the permutation's cycles; `from` is returned as
+/// it came (its entries are marked with the top bit while they are followed).
+template <class T>
+void permute_in_place(std::vector<T>& v, std::vector<std::uint32_t>& from) {
+  constexpr std::uint32_t kDone = 0x80000000u;
+  if (from.size() > kDone) throw std::length_error("spatial order: more than 2^31 list entries");
+  for (std::size_t k = 0; k < from.size(); ++k) {
+    if (from[k] & kDone) continue;
+    const T first = v[k];
+    std::size_t at = k;
+    for (;;) {
+      const std::uint32_t src = from[at];
+      from[at] |= kDone;
+      if (src == k) {
+        v[at] = first;
+        break;
+      }
+      v[at] = v[src];
+      at = src;
+    }
+  }
+  for (auto& f : from) f &= ~kDone;
+}
 
 template <class T>
 void permute(std::vector<T>& v, const std::vector<std::uint32_t>& old_of) {
@@ -47,65 +73,62 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   const double cell = NeighbourList::cell_size(p, skin);
   const bool x_major = box.length >= box.width;
   // Cells as the list makes them (positions may sit a little outside the box between
-  // rebuilds: floor, no wrap, is enough for an order).
-  struct Key {
-    std::int64_t a, b, c;
-    std::uint32_t i;
-  };
-  std::vector<Key> keys(n);
+  // rebuilds: floor, no wrap, is enough for an order). The grains' numbers are sorted by
+  // their cells, read from one small array: a renumbering holds a few bytes per grain and
+  // per list entry besides the state, so it does not raise the run's peak memory.
+  std::vector<std::array<std::int32_t, 3>> cells(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto c = [&](double u) { return static_cast<std::int64_t>(std::floor(u / cell)); };
-    const std::int64_t cx = c(p.x[i].x), cy = c(p.x[i].y), cz = c(p.x[i].z);
-    keys[i] = {x_major ? cx : cy, x_major ? cy : cx, cz, std::uint32_t(i)};
+    const auto c = [&](double u) {
+      const double f = std::floor(u / cell); // NaN (a grain the tripwire will report): first
+      return static_cast<std::int32_t>(!(f >= -2e9) ? -2e9 : std::min(f, 2e9));
+    };
+    const std::int32_t cx = c(p.x[i].x), cy = c(p.x[i].y), cz = c(p.x[i].z);
+    cells[i] = {x_major ? cx : cy, x_major ? cy : cx, cz};
   }
-  std::sort(keys.begin(), keys.end(), [](const Key& u, const Key& v) {
-    return std::tie(u.a, u.b, u.c, u.i) < std::tie(v.a, v.b, v.c, v.i);
-  });
   std::vector<std::uint32_t> old_of(n), new_of(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    old_of[k] = keys[k].i;
-    new_of[keys[k].i] = std::uint32_t(k);
-  }
+  std::iota(old_of.begin(), old_of.end(), 0u);
+  std::sort(old_of.begin(), old_of.end(), [&](std::uint32_t u, std::uint32_t v) {
+    return cells[u] != cells[v] ? cells[u] < cells[v] : u < v;
+  });
+  std::vector<std::array<std::int32_t, 3>>().swap(cells);
+  for (std::size_t k = 0; k < n; ++k) new_of[old_of[k]] = std::uint32_t(k);
 
-  // The list in the new numbering, each pair owned by its lower number.
+  // The list in the new numbering, each pair owned by its lower number: every entry is
+  // relabelled where it stands (turned round when the other grain now owns it), then the
+  // entries and springs are put in order by one permutation, applied in place.
   NeighbourList& nl = s.list;
   if (nl.offsets.size() == n + 1) {
     const bool history = nl.history.size() == nl.entries.size();
-    struct Moved {
-      std::uint32_t owner;
-      PairEntry e;
-      Vec3 h;
-    };
-    std::vector<Moved> moved;
-    moved.reserve(nl.entries.size());
+    const std::size_t m = nl.entries.size();
+    std::vector<std::uint32_t> owner(m);
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
-        PairEntry en = nl.entries[e];
-        const Vec3 h = history ? nl.history[e] : Vec3{};
+        PairEntry& en = nl.entries[e];
         const std::uint32_t a = new_of[i], b = new_of[en.j];
         if (a < b) {
+          owner[e] = a;
           en.j = b;
-          moved.push_back({a, en, h});
         } else { // seen from the other grain: j at x_j + s means i at x_i - s; xi_ji = -xi_ij
+          owner[e] = b;
           en.j = a;
           en.sx = std::int8_t(-en.sx);
           en.sy = std::int8_t(-en.sy);
           en.kx = -en.kx;
           en.ky = std::int16_t(-en.ky);
-          moved.push_back({b, en, -h});
+          if (history) nl.history[e] = -nl.history[e];
         }
       }
-    std::sort(moved.begin(), moved.end(), [](const Moved& u, const Moved& v) {
-      return u.owner != v.owner ? u.owner < v.owner : entry_less(u.e, v.e);
+    std::vector<std::uint32_t> from(m); // new slot k holds old entry from[k]
+    std::iota(from.begin(), from.end(), 0u);
+    std::sort(from.begin(), from.end(), [&](std::uint32_t u, std::uint32_t v) {
+      return owner[u] != owner[v] ? owner[u] < owner[v] : entry_less(nl.entries[u], nl.entries[v]);
     });
-    std::vector<std::uint32_t> offsets(n + 1, 0);
-    for (const Moved& m : moved) ++offsets[m.owner + 1];
-    for (std::size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
-    for (std::size_t k = 0; k < moved.size(); ++k) {
-      nl.entries[k] = moved[k].e;
-      if (history) nl.history[k] = moved[k].h;
-    }
-    nl.offsets.swap(offsets);
+    std::fill(nl.offsets.begin(), nl.offsets.end(), 0u);
+    for (std::size_t e = 0; e < m; ++e) ++nl.offsets[owner[e] + 1];
+    for (std::size_t i = 0; i < n; ++i) nl.offsets[i + 1] += nl.offsets[i];
+    std::vector<std::uint32_t>().swap(owner);
+    permute_in_place(nl.entries, from);
+    if (history) permute_in_place(nl.history, from);
   }
   permute(nl.x_at_rebuild, old_of);
 

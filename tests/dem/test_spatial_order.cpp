@@ -185,3 +185,50 @@ TEST_CASE("a renumbered run repeats itself, resumed or not, on any number of thr
   CHECK(same_bits(straight.particles().x, two.particles().x));
   CHECK(same_bits(straight.particles().v, two.particles().v));
 }
+
+TEST_CASE("a rebuild carries every surviving pair's spring and starts new pairs at zero, as the "
+          "list grows or shrinks",
+          "[dem][order][rebuild]") {
+  // The history moves in place (NeighbourList::carry_history): springs going down the array in
+  // one pass, up in another. Every slot gets a distinct value, touching or not, so a spring
+  // read after being overwritten, or put in the wrong slot, shows.
+  const dem::Scene s = bed();
+  auto sim = make(s);
+  sim.run(500);
+  const dem::Periodicity box = sim.box();
+  for (const double squeeze : {0.9, 1.0, 1.1}) {
+    dem::EngineState st = sim.save_state();
+    for (std::size_t e = 0; e < st.list.history.size(); ++e)
+      st.list.history[e] = {1.0 + double(e), -double(e), 0.5 * double(e)};
+    const auto old_springs = springs(st);
+    // Squeezed or stretched across the channel, and sheared: pairs appear and vanish.
+    for (std::size_t i = 0; i < st.particles.size(); ++i) {
+      dem::Vec3& x = st.particles.x[i];
+      x.z = 1.5 + squeeze * (x.z - 1.5);
+      x.y = 0.5 * s.width + squeeze * (x.y - 0.5 * s.width);
+      x.x += 0.02 * std::sin(3.0 * x.z + double(i));
+    }
+    const std::size_t before = st.list.entries.size();
+    st.list.rebuild(st.particles, box, s.skin, true);
+    const std::size_t after = st.list.entries.size();
+    const auto new_springs = springs(st);
+    std::size_t kept = 0, fresh = 0, wrong = 0;
+    for (const auto& [key, h] : new_springs) {
+      const auto it = old_springs.find(key);
+      if (it == old_springs.end()) {
+        ++fresh;
+        wrong += norm2(h) != 0;
+      } else {
+        ++kept;
+        wrong += !(h.x == it->second.x && h.y == it->second.y && h.z == it->second.z);
+      }
+    }
+    INFO("squeeze " << squeeze << ": " << before << " -> " << after << " entries, " << kept
+                    << " carried, " << fresh << " new");
+    CHECK(wrong == 0);
+    CHECK(kept > after / 2);
+    if (squeeze < 1) CHECK(after > before);
+    if (squeeze > 1) CHECK(after < before);
+    CHECK(fresh > 0);
+  }
+}

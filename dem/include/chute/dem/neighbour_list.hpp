@@ -64,7 +64,9 @@ public:
   std::uint64_t rebuild_count = 0;
 
 private:
-  std::vector<std::pair<std::int64_t, std::uint32_t>> keyed_;
+  /// history for the new list, moved in place from the old one (entries, offsets: still old).
+  void carry_history(const std::vector<std::uint32_t>& new_offsets,
+                     const std::vector<PairEntry>& new_entries);
 };
 
 } // namespace chute::dem

@@ -89,6 +89,9 @@ public:
   double mean_velocity_x() const noexcept;
 
   EngineState save_state() const { return state_; }
+  /// The state itself, for writing it out without a copy (a checkpoint of 1e6 grains would
+  /// otherwise hold the run's memory twice).
+  const EngineState& state() const noexcept { return state_; }
   void load_state(EngineState s);
   /// Rebuild the list every `n` steps instead of by the skin criterion (tests); 0 = skin.
   void set_forced_rebuild_interval(std::uint64_t n) noexcept { forced_rebuild_ = n; }
