@@ -128,28 +128,10 @@ struct ThreadWork {
     if (!(lim > 0)) return false;
     const double lim2 = (1.0 - 1e-9) * lim * lim, half = 0.5 * (hi - lo);
     if (half * half + yz2 <= lim2) return true; // as NeighbourList::surely_within_skin
-    const long n = long(p.size());
     const auto d = [&](long i) {
       return p.x[i] - x0[i] - Vec3{near_at[i][0], near_at[i][1], near_at[i][2]};
     };
-    double l = std::numeric_limits<double>::infinity(), h = -l;
-#pragma omp parallel for num_threads(nt) schedule(static) reduction(min                            \
-                                                                    : l)                           \
-    reduction(max                                                                                  \
-              : h) if (nt > 1)
-    for (long i = 0; i < n; ++i) {
-      l = std::min(l, d(i).x);
-      h = std::max(h, d(i).x);
-    }
-    const double c = 0.5 * (l + h);
-    int moved = 0;
-#pragma omp parallel for num_threads(nt) schedule(static) reduction(| : moved) if (nt > 1)
-    for (long i = 0; i < n; ++i) {
-      Vec3 e = d(i);
-      e.x -= c;
-      moved |= !(norm2(e) <= lim2);
-    }
-    return moved == 0;
+    return within_shifted(long(p.size()), d, lim2, true, nt);
   }
 
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
@@ -240,17 +222,11 @@ struct ThreadWork {
     }
     recut();
   }
-  std::size_t block_count() const noexcept {
-    return blocks.size() - 1;
-  }
+  std::size_t block_count() const noexcept { return blocks.size() - 1; }
   /// The grains of thread k's range. The integration loops use the same ranges, so a thread
   /// finds its grains' positions, velocities and forces in its own cache.
-  std::size_t first_grain(int k) const noexcept {
-    return blocks[cut[k]];
-  }
-  std::size_t end_grain(int k) const noexcept {
-    return blocks[cut[k + 1]];
-  }
+  std::size_t first_grain(int k) const noexcept { return blocks[cut[k]]; }
+  std::size_t end_grain(int k) const noexcept { return blocks[cut[k + 1]]; }
   /// f(i) for the grains of the ranges thread tid of got takes (all of them when OpenMP gave
   /// fewer threads than asked for, the first ones take the missing ranges).
   template <class F>

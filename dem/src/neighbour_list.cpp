@@ -41,26 +41,8 @@ bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcep
   // every grain, and do not care. A fast chute moves as a sheared plug (D's per hundred steps
   // at V_L ~ 20) while grains barely move relative to each other: the midrange shift makes the
   // rebuild rate follow the shear, not the speed (LAMMPS's criterion follows the speed).
-  // min, max and "any" are exact in any order: the answer does not depend on the threads.
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(min                       \
-                                                                         : lo)                     \
-    reduction(max                                                                                  \
-              : hi) if (threads > 1)
-  for (long i = 0; i < n; ++i) {
-    const double dx = p.x[i].x - x_at_rebuild[i].x;
-    lo = std::min(lo, dx);
-    hi = std::max(hi, dx);
-  }
-  const double c = n ? 0.5 * (lo + hi) : 0.0;
-  int moved = 0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(| : moved) if (threads > 1)
-  for (long i = 0; i < n; ++i) {
-    Vec3 d = p.x[i] - x_at_rebuild[i];
-    d.x -= c;
-    moved |= norm2(d) > lim2;
-  }
-  return moved != 0;
+  const auto disp = [&](long i) { return p.x[i] - x_at_rebuild[i]; };
+  return !within_shifted(n, disp, lim2, false, threads);
 }
 
 bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const noexcept {

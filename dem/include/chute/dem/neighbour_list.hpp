@@ -7,6 +7,7 @@
 // history lives here, next to the list entries, keyed by (j, k) where k = s - img_j + img_i is
 // the image index in unwrapped coordinates: it does not change when a grain is wrapped across
 // the seam, so a sliding contact keeps its spring across the seam and across rebuilds.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -37,6 +38,34 @@ struct Periodicity {
   double width = 0;  ///< period in y (when periodic_y) or wall distance
   bool periodic_y = false;
 };
+
+/// Verlet's criterion up to a common streamwise shift c (NeighbourList::needs_rebuild): true when
+/// every displacement disp(i), i < n, is within sqrt(lim2) of c e_x, c the midrange of their x.
+/// A NaN displacement counts as within unless `nan_moves`. min, max and "any" are exact in any
+/// order: the answer does not depend on the threads.
+template <class Disp>
+bool within_shifted(long n, const Disp& disp, double lim2, bool nan_moves, int threads) noexcept {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(min                       \
+                                                                         : lo)                     \
+    reduction(max                                                                                  \
+              : hi) if (threads > 1)
+  for (long i = 0; i < n; ++i) {
+    const double dx = disp(i).x;
+    lo = std::min(lo, dx);
+    hi = std::max(hi, dx);
+  }
+  const double c = n ? 0.5 * (lo + hi) : 0.0;
+  int moved = 0;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(| : moved) if (threads > 1)
+  for (long i = 0; i < n; ++i) {
+    Vec3 d = disp(i);
+    d.x -= c;
+    const double d2 = norm2(d);
+    moved |= nan_moves ? !(d2 <= lim2) : d2 > lim2;
+  }
+  return moved == 0;
+}
 
 class NeighbourList {
 public:
