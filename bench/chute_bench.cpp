@@ -286,6 +286,11 @@ int main(int argc, char** argv) try {
       sim.force_loop_name().c_str(), sim.threads(), n, (unsigned long long)done, secs,
       double(n) * double(done) / secs);
   std::printf("cpu_seconds %.6g\ncpu_use %.4g\n", cpu, cpu / (secs * double(sim.threads())));
+  // With --repeat: the rebuilds of the last pass (a restored state restores the count), the near
+  // lists of all.
+  std::printf("list_rebuilds %llu\nnear_list_builds %llu\n",
+              (unsigned long long)(sim.neighbour_list().rebuild_count - rebuilds0),
+              (unsigned long long)sim.near_list_builds());
   std::printf("pair_contacts %zu\nwall_contacts %zu\nV_L %.10g\ntime %.8g\nKE_per_grain %.6g\n",
               tally.pair_contacts, tally.wall_contacts, sim.mean_velocity_x(), sim.time(),
               kinetic(sim) / double(n));

@@ -371,7 +371,7 @@ private:
       work.near_made += make_near;
       // A float holds x - x0 to 2^-24 relative in each component: 2^-23 of the 1-norm bounds
       // the error's length (the margin covers the subtraction's rounding).
-      work.near_eps = 0x1p-23 * spread + 1e-300;
+      work.near_eps = 0x1p-23 * spread + 0x1p-149; // + the spacing of subnormal floats
     }
     if (nt > 1) work.rebalance();
     if constexpr (Measure) {
