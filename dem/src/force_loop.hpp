@@ -118,9 +118,9 @@ struct ThreadWork {
   std::vector<std::array<float, 3>> near_at;
   double near_eps = 0;
   std::uint64_t near_made = 0; ///< how often the near list was made (kept across prepare())
-  /// True when the near list still holds for displacement bounds gathered during the drift
-  /// (DriftBounds of x - x_at_rebuild - near_at) or, failing that, for the exact test over
-  /// the grains (as needs_rebuild()); NaN positions fail both.
+  /// True when the near list still holds for the bounds of x - x_at_rebuild - near_at that the
+  /// drift gathered (lo, hi: streamwise range; yz2: largest transverse square) or, failing
+  /// that, for the exact test over the grains (within_shifted); NaN positions fail both.
   bool near_holds(double lo, double hi, double yz2, const Particles& p, const std::vector<Vec3>& x0,
                   int nt) const noexcept {
     if (!near_valid) return false;
@@ -140,7 +140,7 @@ struct ThreadWork {
 
   /// v with exactly `size` elements (their values to be set), never the old and the new array
   /// at once: a vector grown by resize() doubles its capacity, and assign() allocates the new
-  /// array before freeing the old. These arrays scale with the list, 12 bytes an entry.
+  /// array before freeing the old. These arrays scale with the list, 9 bytes an entry.
   template <class T>
   static void refit(std::vector<T>& v, std::size_t size) {
     if (size > v.capacity() || size < v.capacity() / 2) std::vector<T>().swap(v);

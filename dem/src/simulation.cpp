@@ -136,12 +136,13 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const double transverse = rebuild  ? 0.0
                             : bounds ? std::sqrt(yz2)
                                      : std::numeric_limits<double>::infinity();
-  // The second half kick: the force loop's, each thread on its own grains once their forces
-  // are complete (no parallel region of its own; HalfKick::apply, as above).
-  // The near list holds unless the Verlet list was rebuilt (new entries, new blocks) or some
-  // grain may have moved more than near_skin/2 since it was made.
+  // The near list holds unless the Verlet list was rebuilt (new entries, new blocks; near_at
+  // is freed then and not read) or some grain may have moved more than near_skin/2 since it
+  // was made.
   const bool near_holds =
       !rebuild && near_at && work.near_holds(near_lo, near_hi, near_yz2, p, x0, nt);
+  // The second half kick: the force loop's, each thread on its own grains once their forces
+  // are complete (no parallel region of its own; HalfKick::apply, as above).
   const HalfKick kick{h, hm, hw};
   compute_forces(tally, records, transverse, &kick, !near_holds);
   ++state_.step;
