@@ -107,12 +107,31 @@ struct ThreadWork {
   /// where it was then: meanwhile the force loop scans only those, the same lanes in the same
   /// order, so the same bits. A dense bed has 4.2 entries per grain within the default skin
   /// and 2.8 within 0.02 of touching (2.3 touching). Block b's entries are
-  /// near[offsets[blocks[b]] .. + near_count[b]), each (entry - the block's first entry) |
-  /// (grain - the block's first grain) << 16.
+  /// near[offsets[blocks[b]] .. + near_count[b]), each a NearEntry.
   double near_skin = 0;            ///< 0: no near list, every evaluation scans all entries
   bool near_valid = false;         ///< made for this list and these blocks
   std::vector<std::uint64_t> near; ///< one slot per list entry
   std::vector<std::uint32_t> near_count;
+  /// One near-list entry in 8 bytes: the list entry and the grain, counted from the block's
+  /// first (16 and 7 bits: a block holds fewer than 2^16 entries, else prepare() turns the near
+  /// list off, and kBlockGrains grains), the image shifts sx + 1 and sy + 1 (2 bits each), and
+  /// the partner j in the upper half, so the scan reads no list entry.
+  struct NearEntry {
+    std::uint32_t entry, grain, j;
+    int sx, sy;
+    static std::uint64_t pack(std::uint32_t entry, std::uint32_t grain, std::uint32_t j, int sx,
+                              int sy) noexcept {
+      return std::uint64_t(entry | grain << 16 | std::uint32_t(sx + 1) << 23 |
+                           std::uint32_t(sy + 1) << 25) |
+             std::uint64_t(j) << 32;
+    }
+    static NearEntry unpack(std::uint64_t q) noexcept {
+      const std::uint32_t lo = std::uint32_t(q);
+      return {lo & 0xffffu, (lo >> 16) & 0x7fu, std::uint32_t(q >> 32), int((lo >> 23) & 3u) - 1,
+              int((lo >> 25) & 3u) - 1};
+    }
+  };
+
   /// Per grain, x - x_at_rebuild when the near list was made, in single precision: 12 bytes,
   /// not 24, of the bytes per grain. near_eps bounds the rounding (near_holds()).
   std::vector<std::array<float, 3>> near_at;
@@ -126,27 +145,20 @@ struct ThreadWork {
     if (!near_valid) return false;
     const double lim = 0.5 * near_skin - near_eps;
     if (!(lim > 0)) return false;
-    const double lim2 = (1.0 - 1e-9) * lim * lim, half = 0.5 * (hi - lo);
-    if (half * half + yz2 <= lim2) return true; // as NeighbourList::surely_within_skin
-    const auto d = [&](long i) {
-      return p.x[i] - x0[i] - Vec3{near_at[i][0], near_at[i][1], near_at[i][2]};
-    };
-    return within_shifted(long(p.size()), d, lim2, true, nt);
+    if (surely_within(lo, hi, yz2, lim)) return true;
+    const auto d = [&](long i) { return since_near(p.x[i] - x0[i], i); };
+    return within_shifted(long(p.size()), d, (1.0 - 1e-9) * lim * lim, true, nt);
+  }
+  /// Grain i's displacement since the near list was made, from its displacement d since the
+  /// list's rebuild (the drift's bounds and near_holds() both take it from here).
+  Vec3 since_near(const Vec3& d, std::size_t i) const noexcept {
+    return d - Vec3{near_at[i][0], near_at[i][1], near_at[i][2]};
   }
 
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
   /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
   static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
-
-  /// v with exactly `size` elements (their values to be set), never the old and the new array
-  /// at once: a vector grown by resize() doubles its capacity, and assign() allocates the new
-  /// array before freeing the old. These arrays scale with the list, 9 bytes an entry.
-  template <class T>
-  static void refit(std::vector<T>& v, std::size_t size) {
-    if (size > v.capacity() || size < v.capacity() / 2) std::vector<T>().swap(v);
-    if (size > v.capacity()) v.reserve(size + size / 16); // the next lists differ by a few %
-    v.resize(size);
-  }
+  static_assert(kBlockGrains <= 128, "NearEntry holds a grain of its block in 7 bits");
 
   /// Frees what prepare() makes for one list (per entry: the touching flags and the near
   /// list), before the list is rebuilt: the rebuild holds the old list and the new one at
@@ -175,11 +187,11 @@ struct ThreadWork {
       weight.push_back(double(nl.offsets[i1] - nl.offsets[i0] + (i1 - i0)));
       i0 = i1;
     }
-    refit(entry_touching, nl.entries.size());
+    refit(entry_touching, nl.entries.size()); // with the near list: 9 bytes an entry
     std::fill(entry_touching.begin(), entry_touching.end(), std::uint8_t(1));
     wall_touching.assign(n, 7);
     walls_screened = false;
-    // The slot's 16 bits of entry and grain within the block (kBlockGrains fits).
+    // NearEntry's 16 bits of entry within the block.
     near_skin = cap < (std::size_t(1) << 16) ? near_skin_ : 0.0;
     near_valid = false;
     refit(near, near_skin > 0 ? nl.entries.size() : 0);
@@ -451,8 +463,7 @@ private:
     return {xj.x + s.x[sx + 1], xj.y + s.y[sy + 1], xj.z};
   }
   static Vec3 image(const Vec3& xj, const PairEntry& en, const Shifts& s) noexcept {
-    if constexpr (SideWalls) return {xj.x + s.x[en.sx + 1], xj.y, xj.z};
-    return {xj.x + s.x[en.sx + 1], xj.y + s.y[en.sy + 1], xj.z};
+    return image(xj, en.sx, en.sy, s);
   }
 
   /// How far grain (x, r) reaches into wall w (> 0: touching): r - z, r - y and r - (W - y),
@@ -516,7 +527,7 @@ private:
     std::size_t n = 0, m = 0;
     // One entry: its lane, and with Full whether it goes into the near list.
     const auto visit = [&](std::uint32_t e, std::size_t i, const Vec3& xi, double ri,
-                           std::uint32_t slot, std::uint32_t j, int sx, int sy) {
+                           std::uint32_t j, int sx, int sy) {
       const Vec3 d = xi - image(X[j], sx, sy, shifts);
       [[maybe_unused]] const double rs = Uniform ? 0.0 : ri + R[j];
       const double d2 = norm2(d);
@@ -527,9 +538,7 @@ private:
       n += touching;
       if constexpr (Full) {
         if (near_x0) {
-          near[m] =
-              std::uint64_t(slot | std::uint32_t(sx + 1) << 23 | std::uint32_t(sy + 1) << 25) |
-              std::uint64_t(j) << 32;
+          near[m] = ThreadWork::NearEntry::pack(e - e0, std::uint32_t(i - i0), j, sx, sy);
           m += !(d2 >= (Uniform ? near2 : (rs + ns) * (rs + ns)));
         }
       }
@@ -545,10 +554,10 @@ private:
       for (std::size_t i = i0; i < i1; ++i) {
         const Vec3 xi = X[i];
         [[maybe_unused]] const double ri = Uniform ? r : R[i];
-        const std::uint32_t e1 = off[i + 1], g = std::uint32_t(i - i0) << 16;
+        const std::uint32_t e1 = off[i + 1];
         for (std::uint32_t e = off[i]; e < e1; ++e) {
           const PairEntry en = E[e];
-          visit(e, i, xi, ri, (e - e0) | g, en.j, en.sx, en.sy);
+          visit(e, i, xi, ri, en.j, en.sx, en.sy);
         }
         if (near_x0) {
           const Vec3 a = xi - near_x0[i];
@@ -560,11 +569,9 @@ private:
       spread = std::max(spread, far);
     } else {
       for (std::uint32_t k = 0, k1 = work.near_count[blk]; k < k1; ++k) {
-        const std::uint64_t q = near[k];
-        const std::uint32_t slot = std::uint32_t(q);
-        const std::size_t i = i0 + ((slot >> 16) & 0x7fu);
-        visit(e0 + (slot & 0xffffu), i, X[i], Uniform ? r : R[i], slot, std::uint32_t(q >> 32),
-              int((slot >> 23) & 3u) - 1, int((slot >> 25) & 3u) - 1);
+        const ThreadWork::NearEntry q = ThreadWork::NearEntry::unpack(near[k]);
+        const std::size_t i = i0 + q.grain;
+        visit(e0 + q.entry, i, X[i], Uniform ? r : R[i], q.j, q.sx, q.sy);
       }
     }
     return n;

@@ -46,11 +46,7 @@ bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcep
 }
 
 bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const noexcept {
-  // needs_rebuild() shifts by c = (lo + hi)/2, so |d_x - c| <= (hi - lo)/2 for every grain and
-  // |d - c e_x|^2 <= ((hi - lo)/2)^2 + yz2. The margin 1e-9 covers the rounding of both
-  // computations (relative 1e-16 each), so "surely" holds in floating point too.
-  const double half = 0.5 * (hi - lo);
-  return half * half + yz2 <= (1.0 - 1e-9) * 0.25 * skin * skin;
+  return surely_within(lo, hi, yz2, 0.5 * skin); // needs_rebuild()'s shift and limit
 }
 
 void NeighbourList::carry_history(const std::vector<std::uint32_t>& new_offsets,
@@ -259,10 +255,9 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
   if (keep_history) {
     if (offsets.size() == n + 1 && history.size() == entries.size())
       carry_history(new_offsets, new_entries);
-    else { // the first list: room for the next ones, which differ by a few %
-      std::vector<Vec3>().swap(history);
-      history.reserve(new_entries.size() + new_entries.size() / 16);
-      history.assign(new_entries.size(), Vec3{});
+    else { // the first list
+      refit(history, new_entries.size());
+      std::fill(history.begin(), history.end(), Vec3{});
     }
   } else {
     history.clear();

@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -80,8 +79,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   // of its force-loop range (ThreadWork), whose data are then in its own cache.
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
   const ThreadWork& work = *work_;
-  const std::array<float, 3>* const near_at =
-      bounds && work.near_valid ? work.near_at.data() : nullptr;
+  const bool near_bounds = bounds && work.near_valid; // gather the near list's bounds too
   // One grain size: 1/m and 1/I are constants (the values every grain holds: the same bits).
   // The loop's grain decides, so the kicks take the force loop's path. Plain doubles, not a
   // HalfKick, go into the parallel region: GCC passes those by value, and a shared struct was
@@ -103,12 +101,11 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
           lo = std::min(lo, d.x);
           hi = std::max(hi, d.x);
           yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
-          if (near_at) {
-            const std::array<float, 3>& a = near_at[i];
-            const double ex = d.x - a[0], ey = d.y - a[1], ez = d.z - a[2];
-            near_lo = std::min(near_lo, ex);
-            near_hi = std::max(near_hi, ex);
-            near_yz2 = std::max(near_yz2, ey * ey + ez * ez);
+          if (near_bounds) {
+            const Vec3 e = work.since_near(d, i);
+            near_lo = std::min(near_lo, e.x);
+            near_hi = std::max(near_hi, e.x);
+            near_yz2 = std::max(near_yz2, e.y * e.y + e.z * e.z);
           }
         }
       });
@@ -136,11 +133,11 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
   const double transverse = rebuild  ? 0.0
                             : bounds ? std::sqrt(yz2)
                                      : std::numeric_limits<double>::infinity();
-  // The near list holds unless the Verlet list was rebuilt (new entries, new blocks; near_at
-  // is freed then and not read) or some grain may have moved more than near_skin/2 since it
-  // was made.
+  // The near list holds unless the Verlet list was rebuilt (new entries, new blocks; its arrays
+  // are freed then and not read) or some grain may have moved more than near_skin/2
+  // since it was made.
   const bool near_holds =
-      !rebuild && near_at && work.near_holds(near_lo, near_hi, near_yz2, p, x0, nt);
+      !rebuild && near_bounds && work.near_holds(near_lo, near_hi, near_yz2, p, x0, nt);
   // The second half kick: the force loop's, each thread on its own grains once their forces
   // are complete (no parallel region of its own; HalfKick::apply, as above).
   const HalfKick kick{h, hm, hw};

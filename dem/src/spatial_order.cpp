@@ -11,12 +11,15 @@
 namespace chute::dem {
 namespace {
 
-/// v[k] = v[from[k]] for every k, following the permutation's cycles; `from` is returned as
-/// it came (its entries are marked with the top bit while they are followed).
+/// v[k] = v[from[k]] for every k, in place (following the permutation's cycles), so a
+/// renumbering holds no second copy of any array; `from` is returned as it came (its entries
+/// are marked with the top bit while they are followed). An array the state does not carry
+/// (empty: e.g. no history) is left alone.
 template <class T>
-void permute_in_place(std::vector<T>& v, std::vector<std::uint32_t>& from) {
+void permute(std::vector<T>& v, std::vector<std::uint32_t>& from) {
+  if (v.size() != from.size()) return;
   constexpr std::uint32_t kDone = 0x80000000u;
-  if (from.size() > kDone) throw std::length_error("spatial order: more than 2^31 list entries");
+  if (from.size() > kDone) throw std::length_error("spatial order: more than 2^31 items");
   for (std::size_t k = 0; k < from.size(); ++k) {
     if (from[k] & kDone) continue;
     const T first = v[k];
@@ -33,14 +36,6 @@ void permute_in_place(std::vector<T>& v, std::vector<std::uint32_t>& from) {
     }
   }
   for (auto& f : from) f &= ~kDone;
-}
-
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::uint32_t>& old_of) {
-  if (v.size() != old_of.size()) return; // an array the state does not carry (e.g. no history)
-  std::vector<T> out(v.size());
-  for (std::size_t k = 0; k < old_of.size(); ++k) out[k] = v[old_of[k]];
-  v.swap(out);
 }
 
 } // namespace
@@ -127,8 +122,8 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
     for (std::size_t e = 0; e < m; ++e) ++nl.offsets[owner[e] + 1];
     for (std::size_t i = 0; i < n; ++i) nl.offsets[i + 1] += nl.offsets[i];
     std::vector<std::uint32_t>().swap(owner);
-    permute_in_place(nl.entries, from);
-    if (history) permute_in_place(nl.history, from);
+    permute(nl.entries, from);
+    if (history) permute(nl.history, from);
   }
   permute(nl.x_at_rebuild, old_of);
 

@@ -67,6 +67,27 @@ bool within_shifted(long n, const Disp& disp, double lim2, bool nan_moves, int t
   return moved == 0;
 }
 
+/// The sufficient test of within_shifted() from bounds gathered during the drift: streamwise
+/// displacements in [lo, hi] and transverse squares <= yz2 leave every grain within `lim` of
+/// the midrange shift, since |d_x - c| <= (hi - lo)/2 for c = (lo + hi)/2. The margin 1e-9
+/// covers the rounding of both computations (relative 1e-16 each), so "surely" holds in
+/// floating point too.
+inline bool surely_within(double lo, double hi, double yz2, double lim) noexcept {
+  const double half = 0.5 * (hi - lo);
+  return half * half + yz2 <= (1.0 - 1e-9) * lim * lim;
+}
+
+/// v with exactly `size` elements (their values to be set), never the old and the new array at
+/// once: a vector grown by resize() doubles its capacity, and assign() allocates the new array
+/// before freeing the old. For the arrays that scale with the list, which the next lists
+/// change by a few %: room for a sixteenth more.
+template <class T>
+void refit(std::vector<T>& v, std::size_t size) {
+  if (size > v.capacity() || size < v.capacity() / 2) std::vector<T>().swap(v);
+  if (size > v.capacity()) v.reserve(size + size / 16);
+  v.resize(size);
+}
+
 class NeighbourList {
 public:
   /// Wraps positions into the periodic box (updating image counters), rebuilds the list with
