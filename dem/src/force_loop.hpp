@@ -56,15 +56,18 @@ struct ContactBatch {
 
 /// How the force loop is cut into work. Each grain's force and torque are summed in one order,
 /// whatever the threads: gravity, its walls (base, y = 0, y = W), its own pairs, then the
-/// reactions of the pairs that list it as partner, the pairs taken from the last list entry
-/// down. One thread gets that order by running blocks of grains from the last down and adding
-/// each reaction as it is made. Threads take contiguous ranges of blocks and do the same within
-/// their range; a reaction onto a grain beyond the range is kept in the thread's list, in the
-/// order made, and after one barrier each thread adds, for its grains, the reactions kept by
-/// the threads below it, which in the fixed order come last. So every thread count, and every
-/// cut of the ranges, gives the serial run's bits. The cut is therefore free to follow the
-/// measured speed of each thread (a vCPU of a shared machine may run 30 % slower for a while):
-/// rebalance() moves it after every evaluation, and no result depends on it.
+/// reactions of the pairs that list it as partner (a pair is listed by its higher grain), all
+/// in list order. One thread gets that order by running blocks of grains from the first up and
+/// adding each reaction as it is made: every array is read in the order it lies in memory,
+/// which the hardware prefetcher follows (at 1e5 grains this runs 1.26x as fast as the mirror
+/// order, pairs listed by their lower grain and blocks run from the last down). Threads take
+/// contiguous ranges of blocks and do the same within their range; a reaction onto a grain below
+/// the range is kept in the thread's list, in the order made, and after one barrier each thread
+/// adds, for its grains, the reactions kept by the threads above it, which in the fixed order come
+/// last. So every thread count, and every cut of the ranges, gives the serial run's bits. The cut
+/// is therefore free to follow the measured speed of each thread (a vCPU of a shared machine may
+/// run 30 % slower for a while): rebalance() moves it after every evaluation, and no result depends
+/// on it.
 struct ThreadWork {
   int threads = 1;
   std::vector<std::size_t> blocks; ///< block bounds: block b is grains [blocks[b], blocks[b+1])
@@ -72,9 +75,9 @@ struct ThreadWork {
   std::vector<double> weight;      ///< per block: list entries + grains (a cost estimate)
   std::vector<double> speed;       ///< per thread: weight per second, smoothed (rebalance())
   std::vector<double> seconds;     ///< per thread: time of its range in the last evaluation
-  /// A reaction onto a grain beyond its maker's range: the force on i (j gets -f) and the
-  /// torque taken from j. Each thread keeps them in the order it makes them, from the last list
-  /// entry down, which is the order each grain must receive them in.
+  /// A reaction onto a grain below its maker's range: the force on i (j gets -f) and the
+  /// torque taken from j. Each thread keeps them in the order it makes them, in list order,
+  /// which is the order each grain must receive them in.
   struct Reaction {
     std::uint32_t j;
     Vec3 f, t;
@@ -363,10 +366,10 @@ private:
       for (int k = tid; k < nt; k += got) {
         const double t0 = nt > 1 ? omp_get_wtime() : 0.0;
         const std::size_t b0 = work.cut[k], b1 = work.cut[k + 1];
-        const std::size_t hi = work.blocks[b1];
+        const std::size_t lo = work.blocks[b0];
         work.kept[k].clear();
-        for (std::size_t b = b1; b-- > b0;)
-          block<Measure>(ctx, b, tid, hi, screen, full, make_near ? x0 : nullptr, spread,
+        for (std::size_t b = b0; b < b1; ++b)
+          block<Measure>(ctx, b, tid, lo, screen, full, make_near ? x0 : nullptr, spread,
                          work.kept[k], partial, records);
         if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
       }
@@ -412,10 +415,10 @@ private:
   /// One block of grains, in passes: find the touching list entries and walls (no branch on the
   /// outcome: a mispredicted branch per entry cost more than the contact law); load them into
   /// lanes; evaluate the law over all lanes at once; add each grain's own terms; then the
-  /// reactions onto the partners: added at once below `hi` (the end of this thread's range),
-  /// kept in `kept` beyond it.
+  /// reactions onto the partners: added at once from `lo` (the start of this thread's range)
+  /// up, kept in `kept` below it.
   template <bool Measure>
-  void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t hi,
+  void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t lo,
              const ThreadWork* screen, bool full, const Vec3* near_x0, double& spread,
              std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,
              const std::vector<ContactRecord>* records) {
@@ -444,7 +447,7 @@ private:
     }
     for (std::size_t k = 0; k < m; ++k)
       scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, rec);
-    scatter_pairs<Measure>(p, nl, pb, n, hi, F, T, kept, part, rec, L, W);
+    scatter_pairs<Measure>(p, nl, pb, n, lo, F, T, kept, part, rec, L, W);
   }
 
   using C = ContactBatch;
@@ -536,6 +539,9 @@ private:
       lane[n] = {e, std::uint32_t(i), j};
       dx[n] = d.x, dy[n] = d.y, dz[n] = d.z;
       n += touching;
+      // Pass 1b loads the springs by entry, a stream with gaps the hardware prefetcher does
+      // not follow: asked for here, they arrive while the block's other entries are scanned.
+      if constexpr (Tangential::kHasHistory) __builtin_prefetch(H + e, 1, 3);
       if constexpr (Full) {
         if (near_x0) {
           near[m] = ThreadWork::NearEntry::pack(e - e0, std::uint32_t(i - i0), j, sx, sy);
@@ -633,6 +639,7 @@ private:
         const bool touching = !(overlap(w, i) <= 0.0); // NaN counts, as for pairs
         lane[m] = {std::uint32_t(w), std::uint32_t(i), 0};
         m += touching;
+        if constexpr (Tangential::kHasHistory) __builtin_prefetch(h + i, 1, 3); // as for pairs
         if constexpr (Tangential::kHasHistory) {
           if ((was[i] & bit) && !touching) h[i] = Vec3{}; // a contact that ended: rare
           was[i] = std::uint8_t((was[i] & ~bit) | (touching ? bit : 0u));
@@ -759,14 +766,13 @@ private:
     part->dissipated += b.col(C::kDiss)[k];
   }
 
-  /// Pass 3 for the pair lanes, from the last lane down: the force and torque onto i, the
-  /// spring into the list, and the reaction onto j: added at once below `hi` (the end of this
-  /// thread's range), kept beyond it. From the last lane down, each grain
-  /// has its own terms before any reaction reaches it (reactions come from lower grains), and
-  /// receives them from the highest grain down: the fixed order.
+  /// Pass 3 for the pair lanes, in lane order: the force and torque onto i, the spring into the
+  /// list, and the reaction onto j: added at once from `lo` (the start of this thread's range)
+  /// up, kept below it. In lane order each grain has its own terms before any reaction reaches
+  /// it (reactions come from higher grains), and receives them in list order: the fixed order.
   template <bool Measure>
   CHUTE_PASS void scatter_pairs(const Particles& p, NeighbourList& nl, ContactBatch& b,
-                                std::size_t n, std::size_t hi, Vec3* F, Vec3* T,
+                                std::size_t n, std::size_t lo, Vec3* F, Vec3* T,
                                 std::vector<ThreadWork::Reaction>& kept, Partial* part,
                                 std::vector<ContactRecord>* records, double L, double W) {
     const ContactBatch::Lane* const lane = b.lane.data();
@@ -779,7 +785,7 @@ private:
                         *const tjy = b.col(Uniform ? C::kTiy : C::kTjy),
                         *const tjz = b.col(Uniform ? C::kTiz : C::kTjz);
     const double *const hx = b.col(C::kHx), *const hy = b.col(C::kHy), *const hz = b.col(C::kHz);
-    for (std::size_t k = n; k-- > 0;) {
+    for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t e = lane[k].entry, j = lane[k].j;
       const std::size_t i = lane[k].i;
       const Vec3 f{fx[k], fy[k], fz[k]};
@@ -787,7 +793,7 @@ private:
       if constexpr (Tangential::kHasTorque) T[i] -= Vec3{tix[k], tiy[k], tiz[k]};
       if constexpr (Tangential::kHasHistory) H[e] = Vec3{hx[k], hy[k], hz[k]};
       [[maybe_unused]] const Vec3 tj{tjx[k], tjy[k], tjz[k]};
-      if (j < hi) {
+      if (j >= lo) {
         F[j] -= f;
         if constexpr (Tangential::kHasTorque) T[j] -= tj;
       } else {
@@ -804,13 +810,13 @@ private:
   }
 
   /// After the barrier, thread k: grains [lo, hi) take the reactions kept for them by the
-  /// threads below, which in the fixed order come after all others: thread k - 1's first (its
-  /// entries are the higher), each list in the order it was made.
+  /// threads above, which in the fixed order come after all others: thread k + 1's first (its
+  /// entries are the lower), each list in the order it was made.
   CHUTE_PASS static void gather_reactions(ForceLoopContext& ctx, int k, std::size_t lo,
                                           std::size_t hi) noexcept {
     Vec3* const F = ctx.state.particles.f.data();
     Vec3* const T = ctx.state.particles.t.data();
-    for (int src = k - 1; src >= 0; --src)
+    for (int src = k + 1; src < ctx.work.threads; ++src)
       for (const ThreadWork::Reaction& r : ctx.work.kept[src]) {
         if (r.j < lo || r.j >= hi) continue;
         F[r.j] -= r.f;

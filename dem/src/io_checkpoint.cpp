@@ -1,10 +1,12 @@
 // Engine state <-> HDF5 group (see chute/dem/io/checkpoint.hpp).
 #include "chute/dem/io/checkpoint.hpp"
 
+#include <numeric>
 #include <string>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/io/h5.hpp"
+#include "chute/dem/spatial_order.hpp"
 
 namespace chute::dem::io {
 namespace {
@@ -122,6 +124,26 @@ EngineState load_engine_state(hid_t g) {
     en.sy = static_cast<std::int8_t>(sy);
   }
   nl.history = get_vec3(lg.id(), "history", M, true);
+  // Checkpoints written before the force loop ran up through memory list each pair by its
+  // lower grain: such a list is turned round, springs and all (the run goes on with the same
+  // contacts; its round-off follows the new order of summation).
+  bool by_lower = false, by_higher = false;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (nl.offsets[i] > nl.offsets[i + 1] || nl.offsets[0] != 0)
+      throw InputError("the checkpoint's neighbour list has offsets out of order (damaged)");
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+      if (nl.entries[e].j == i)
+        throw InputError("the checkpoint's neighbour list pairs a grain with itself (damaged)");
+      (nl.entries[e].j > i ? by_lower : by_higher) = true;
+    }
+  }
+  if (by_lower && by_higher)
+    throw InputError("the checkpoint's neighbour list lists pairs from both grains (damaged)");
+  if (by_lower) {
+    std::vector<std::uint32_t> same(N);
+    std::iota(same.begin(), same.end(), 0u);
+    relabel_pairs(nl, same);
+  }
   nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);
   for (int w = 0; w < 3; ++w)
     s.wall_history[w] = get_vec3(g, "wall_history_" + std::to_string(w), N, true);

@@ -177,7 +177,9 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
   // Each grain's entries depend on nothing but the grain: threads take contiguous ranges and
   // their parts are joined in order, so the list is the serial one.
   std::vector<std::uint32_t> new_offsets(n + 1, 0);
-  // The partners j > i of grain i within the cut-off, sorted by (j, kx, ky) for the history
+  // The partners j < i of grain i within the cut-off (a pair is listed by its higher grain:
+  // the force loop then sends every reaction to a grain it has passed, running up through
+  // memory), sorted by (j, kx, ky) for the history
   // merge; sets `overflow` when a transverse image index does not fit the entry.
   auto partners_of = [&](std::size_t i, std::vector<PairEntry>& mine, bool& overflow) {
     mine.clear();
@@ -204,7 +206,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
           const std::size_t c = static_cast<std::size_t>(it - cell_keys.begin());
           for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a) {
             const std::uint32_t j = by_cell[a];
-            if (j <= i) continue;
+            if (j >= i) continue;
             const Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
             const double cut = p.r[i] + p.r[j] + skin;
             if (norm2(p.x[i] - xj) >= cut * cut) continue;

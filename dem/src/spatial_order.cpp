@@ -45,7 +45,7 @@ double mean_partner_distance(const NeighbourList& nl) noexcept {
   double sum = 0.0;
   for (std::size_t i = 0; i + 1 < nl.offsets.size(); ++i)
     for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e)
-      sum += double(nl.entries[e].j) - double(i);
+      sum += double(i) - double(nl.entries[e].j);
   return sum / double(nl.entries.size());
 }
 
@@ -88,10 +88,27 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   std::vector<std::array<std::int32_t, 3>>().swap(cells);
   for (std::size_t k = 0; k < n; ++k) new_of[old_of[k]] = std::uint32_t(k);
 
-  // The list in the new numbering, each pair owned by its lower number: every entry is
-  // relabelled where it stands (turned round when the other grain now owns it), then the
-  // entries and springs are put in order by one permutation, applied in place.
-  NeighbourList& nl = s.list;
+  relabel_pairs(s.list, new_of);
+  std::vector<std::uint32_t>().swap(new_of);
+  permute(s.list.x_at_rebuild, old_of);
+
+  permute(p.x, old_of);
+  permute(p.v, old_of);
+  permute(p.w, old_of);
+  permute(p.f, old_of);
+  permute(p.t, old_of);
+  permute(p.r, old_of);
+  permute(p.m, old_of);
+  permute(p.inv_m, old_of);
+  permute(p.inv_i, old_of);
+  permute(p.id, old_of);
+  permute(p.img_x, old_of);
+  permute(p.img_y, old_of);
+  for (auto& h : s.wall_history) permute(h, old_of);
+}
+
+void relabel_pairs(NeighbourList& nl, const std::vector<std::uint32_t>& new_of) {
+  const std::size_t n = new_of.size();
   if (nl.offsets.size() == n + 1) {
     const bool history = nl.history.size() == nl.entries.size();
     const std::size_t m = nl.entries.size();
@@ -100,7 +117,7 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
       for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
         PairEntry& en = nl.entries[e];
         const std::uint32_t a = new_of[i], b = new_of[en.j];
-        if (a < b) {
+        if (a > b) {
           owner[e] = a;
           en.j = b;
         } else { // seen from the other grain: j at x_j + s means i at x_i - s; xi_ji = -xi_ij
@@ -125,21 +142,6 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
     permute(nl.entries, from);
     if (history) permute(nl.history, from);
   }
-  permute(nl.x_at_rebuild, old_of);
-
-  permute(p.x, old_of);
-  permute(p.v, old_of);
-  permute(p.w, old_of);
-  permute(p.f, old_of);
-  permute(p.t, old_of);
-  permute(p.r, old_of);
-  permute(p.m, old_of);
-  permute(p.inv_m, old_of);
-  permute(p.inv_i, old_of);
-  permute(p.id, old_of);
-  permute(p.img_x, old_of);
-  permute(p.img_y, old_of);
-  for (auto& h : s.wall_history) permute(h, old_of);
 }
 
 } // namespace chute::dem

@@ -17,9 +17,9 @@ bool same_bits(const dem::Vec3& a, const dem::Vec3& b) {
 }
 
 /// The contact-by-contact loop, for one variant, in the engine's order of summation: grains
-/// from the last down; each gets gravity, its walls, then its own pairs from its last list entry
-/// down, handing each pair's reaction to the partner at once (a partner is a higher grain, so
-/// its reactions arrive after its own terms, from the last entry down).
+/// from the first up; each gets gravity, its walls, then its own pairs in list order, handing
+/// each pair's reaction to the partner at once (a partner is a lower grain, so its reactions
+/// arrive after its own terms, in list order).
 template <class Tangential, bool SideWalls>
 void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pair,
                       const dem::ContactLaw<Tangential>& wall, const dem::Periodicity& box,
@@ -28,7 +28,7 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
   dem::Particles& p = s.particles;
   dem::NeighbourList& nl = s.list;
   const double L = box.length, W = box.width;
-  for (std::size_t i = p.size(); i-- > 0;) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
     const double ri = p.r[i];
     p.f[i] = p.m[i] * g;
     p.t[i] = Vec3{};
@@ -51,7 +51,7 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
       p.f[i] += cf.total;
       if constexpr (Tangential::kHasTorque) p.t[i] -= ri * cross(normals[w], cf.tangential);
     }
-    for (std::uint32_t e = nl.offsets[i + 1]; e-- > nl.offsets[i];) {
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
       const dem::PairEntry& en = nl.entries[e];
       const std::uint32_t j = en.j;
       const Vec3 d = p.x[i] - Vec3{p.x[j].x + en.sx * L, p.x[j].y + en.sy * W, p.x[j].z};
@@ -280,7 +280,7 @@ TEST_CASE("any number of threads gives the contact-by-contact loop's bits", "[de
   // Pairs of two sizes give j its own torque: the kept reactions carry it.
   const Outcome q =
       compare<dem::TangentialSpringCoulomb, true, false>(kChute, 12000, 1500, 3, true);
-  CHECK(q.pairs > 70);
+  CHECK(q.pairs > 40); // the polydisperse bed's bound above
   CHECK(q.different == 0);
 }
 

@@ -57,10 +57,18 @@ TEST_CASE("a dense packing settled on a horizontal base comes to rest and holds 
   INFO("settled after " << steps << " steps, KE of the 95th-percentile grain " << ke_p95()
                         << ", mean per grain " << ke());
   REQUIRE(ke_p95() < 2e-9);
+  // Mechanical energy (kinetic, gravitational, elastic in the springs) after a measured step.
+  const auto energy = [&] {
+    dem::StepTally t;
+    sim.step(&t);
+    return n * ke() + sim.potential_gravity() + t.elastic_energy;
+  };
   const auto x0 = sim.particles().x;
-  double worst_ke = 0, worst_mean = 0;
+  const double e0 = energy();
+  double worst_ke = 0, worst_mean = 0, rise = -1e300;
   for (int k = 0; k < 100; ++k) {
-    sim.run(1000);
+    sim.run(999);
+    rise = std::max(rise, energy() - e0);
     worst_ke = std::max(worst_ke, ke_p95());
     worst_mean = std::max(worst_mean, ke());
   }
@@ -73,8 +81,14 @@ TEST_CASE("a dense packing settled on a horizontal base comes to rest and holds 
   WARN("settled after " << steps << " steps; holding: max KE of the 95th-percentile grain "
                         << worst_ke << " (mean per grain " << worst_mean << ")"
                         << ", displacement median " << median << ", 99th percentile " << p99
-                        << ", largest " << moved.back() << " (a rattler on the base)");
-  CHECK(worst_ke < 1e-8);
+                        << ", largest " << moved.back() << " (a rattler on the base)"
+                        << "; energy change over the hold at most " << rise);
+  // At rest nothing may feed the bed: its mechanical energy only falls. (The 95th-percentile
+  // grain's KE is no bound here: a spinning rattler may catch on a neighbour at any time and
+  // hand its energy, 1e-4 m g D, to the bed, which then shakes at 1e-8 .. 1e-7 per grain for
+  // a while as it dissipates it; seen after 66 000 steps of the hold.) E ~ 540 m g D, mostly
+  // potential: 1e-8 is 2e-11 of it, far above the round-off of the sum (1e-13).
+  CHECK(rise < 1e-8);
   // KE < 1e-8 m g D per grain allows speeds ~1.4e-4 sqrt(gD): over the 10 time units of the
   // hold, 1.4e-3 D. Creep would be a drift beyond that; the bulk must stay far below it.
   CHECK(median < 1e-5);

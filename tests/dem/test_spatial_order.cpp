@@ -3,10 +3,13 @@
 // grain now owns it), and the run goes on as it would have, up to summation order.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <tuple>
 
+#include "chute/dem/io/checkpoint.hpp"
+#include "chute/dem/io/h5.hpp"
 #include "chute/dem/spatial_order.hpp"
 #include "test_helpers.hpp"
 
@@ -140,10 +143,10 @@ TEST_CASE("renumbering keeps every grain's data and every spring, and the run go
   }
   CHECK(same == s0.size());
   CHECK(loaded > 50); // 107 when written: the bed is still settling into its flow
-  // Each grain still lists partners above it, in the list's order.
+  // Each grain still lists partners below it, in the list's order.
   for (std::size_t i = 0; i + 1 < after.list.offsets.size(); ++i)
     for (std::uint32_t e = after.list.offsets[i]; e < after.list.offsets[i + 1]; ++e)
-      REQUIRE(after.list.entries[e].j > i);
+      REQUIRE(after.list.entries[e].j < i);
 
   // Both states step on alike: only the order of each force's sum differs (round-off), so
   // after 300 steps the grains agree far below any physical scale; a lost spring or a wrong
@@ -184,6 +187,59 @@ TEST_CASE("a renumbered run repeats itself, resumed or not, on any number of thr
   CHECK(same_bits(straight.particles().w, resumed.particles().w));
   CHECK(same_bits(straight.particles().x, two.particles().x));
   CHECK(same_bits(straight.particles().v, two.particles().v));
+}
+
+TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's list",
+          "[dem][order][checkpoint]") {
+  // Checkpoints written before the force loop ran up through memory list each pair by its
+  // lower grain. Such a list, made here by turning today's round entry by entry, must load as
+  // the very list it came from: same entries, same springs, bit for bit.
+  auto sim = make(bed(1));
+  sim.run(400);
+  const dem::EngineState now = sim.save_state();
+  dem::EngineState old = now;
+  dem::NeighbourList& nl = old.list;
+  const std::size_t n = old.particles.size();
+  std::vector<std::uint32_t> owner(n + 1, 0);
+  std::vector<std::pair<std::uint32_t, std::pair<dem::PairEntry, dem::Vec3>>> turned;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+      dem::PairEntry en = nl.entries[e];
+      const std::uint32_t j = en.j;
+      en.j = std::uint32_t(i);
+      en.sx = std::int8_t(-en.sx), en.sy = std::int8_t(-en.sy);
+      en.kx = -en.kx, en.ky = std::int16_t(-en.ky);
+      turned.push_back({j, {en, -nl.history[e]}});
+    }
+  std::stable_sort(turned.begin(), turned.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : dem::entry_less(a.second.first, b.second.first);
+  });
+  for (const auto& t : turned) ++owner[t.first + 1];
+  for (std::size_t i = 0; i < n; ++i) owner[i + 1] += owner[i];
+  nl.offsets = owner;
+  for (std::size_t e = 0; e < turned.size(); ++e) {
+    nl.entries[e] = turned[e].second.first;
+    nl.history[e] = turned[e].second.second;
+  }
+  REQUIRE(nl.entries.front().j > 0); // grain 0 lists partners above it: the old orientation
+
+  const std::string path = "test_old_orientation.h5";
+  {
+    dem::h5::Handle f = dem::h5::create_file(path);
+    dem::io::save_engine_state(f.id(), old);
+  }
+  dem::h5::Handle f = dem::h5::open_file(path, false);
+  const dem::EngineState loaded = dem::io::load_engine_state(f.id());
+  CHECK(loaded.list.offsets == now.list.offsets);
+  REQUIRE(loaded.list.entries.size() == now.list.entries.size());
+  std::size_t differ = 0;
+  for (std::size_t e = 0; e < now.list.entries.size(); ++e) {
+    const dem::PairEntry &a = loaded.list.entries[e], &b = now.list.entries[e];
+    differ += a.j != b.j || a.kx != b.kx || a.ky != b.ky || a.sx != b.sx || a.sy != b.sy;
+  }
+  CHECK(differ == 0);
+  CHECK(same_bits(loaded.list.history, now.list.history));
+  std::remove(path.c_str());
 }
 
 TEST_CASE("a rebuild carries every surviving pair's spring and starts new pairs at zero, as the "

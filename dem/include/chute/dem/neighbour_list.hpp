@@ -3,10 +3,11 @@
 // z unbounded: cells are found by sorting hashed cell keys, so memory scales with the number of
 // grains, never with the height of the highest one.
 //
-// Each pair appears once (j > i), with the periodic image of j it interacts through. Contact
-// history lives here, next to the list entries, keyed by (j, k) where k = s - img_j + img_i is
-// the image index in unwrapped coordinates: it does not change when a grain is wrapped across
-// the seam, so a sliding contact keeps its spring across the seam and across rebuilds.
+// Each pair appears once (j < i: the higher grain lists it), with the periodic image of j it
+// interacts through. Contact history lives here, next to the list entries, keyed by (j, k)
+// where k = s - img_j + img_i is the image index in unwrapped coordinates: it does not change
+// when a grain is wrapped across the seam, so a sliding contact keeps its spring across the
+// seam and across rebuilds.
 #include <algorithm>
 #include <cstdint>
 #include <vector>

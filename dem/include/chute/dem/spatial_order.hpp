@@ -14,7 +14,7 @@ struct EngineState;
 /// the grains keep the numbers they came with.
 inline constexpr std::size_t kSpatialOrderMinGrains = 2048;
 
-/// The mean of j - i over the list's entries (i lists j > i): how far apart partners are.
+/// The mean of i - j over the list's entries (i lists j < i): how far apart partners are.
 double mean_partner_distance(const NeighbourList& nl) noexcept;
 
 /// The numbering's ideal partner distance scale: the grains in one slab of cells across the
@@ -29,10 +29,15 @@ bool spatial_order_due(const EngineState& s, const Periodicity& box, double skin
 
 /// Renumbers the grains by cell: along the longest horizontal axis slowest, then the other,
 /// then height (the cell of the list, 2 r_max + skin). Every per-grain array moves with its
-/// grain (ids kept); the list is carried into the new numbering, each pair owned by its lower
-/// number (a pair whose owner changes is seen from the other side: image shifts and tangential
-/// spring negated), so the rebuild that must follow keeps every spring. Deterministic: the
-/// key ends with the old number.
+/// grain (ids kept); the list is carried into the new numbering (relabel_pairs()), so the
+/// rebuild that must follow keeps every spring. Deterministic: the key ends with the old number.
 void spatial_order(EngineState& s, const Periodicity& box, double skin);
+
+/// The list with grain i numbered new_of[i], each pair owned by its higher number: every entry
+/// is relabelled where it stands, turned round when the other grain now owns it (seen from the
+/// other side: image shifts and tangential spring negated), then the entries and springs are
+/// put in order by one permutation, applied in place. The identity turns round a list whose
+/// pairs are listed by their lower grain (checkpoints written before the order was reversed).
+void relabel_pairs(NeighbourList& nl, const std::vector<std::uint32_t>& new_of);
 
 } // namespace chute::dem
