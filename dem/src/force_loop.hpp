@@ -90,17 +90,18 @@ struct ThreadWork {
   /// prepare() marks everything as touching, so the first evaluation after a rebuild or a
   /// loaded state resets every spring that is apart.
   std::vector<std::uint8_t> entry_touching, wall_touching;
-  /// The wall screen: the grains of block b that were, at the list's rebuild, within skin/2 of
-  /// touching wall w (NaN counts), in order: wall_grains[wall_grains_at[3 b + w] ..
-  /// wall_grains_at[3 b + w + 1]). Between rebuilds no grain moves more than skin/2 across the
-  /// channel (NeighbourList::needs_rebuild), so no other grain can reach the wall and the wall
-  /// pass tests only these. Made by the force loop at its first evaluation after prepare() (it
-  /// knows the walls), which tests every grain against every wall: all springs are armed then.
-  std::vector<std::uint32_t> wall_grains_at, wall_grains;
+  /// The walls' lists (EngineState::walls, wall_list.hpp) cut by block: block b's grains on
+  /// wall w are slots [wall_at[w][b], wall_at[w][b + 1]) of that wall's list. The lists hold the
+  /// grains that were within skin/2 of touching a wall at the list's rebuild; between rebuilds
+  /// no grain moves more than skin/2 across the channel (NeighbourList::needs_rebuild), so no
+  /// other grain can reach the wall and the wall pass tests only these. The force loop makes
+  /// them at its first evaluation after prepare() (it knows the walls), carrying the springs;
+  /// `walls_screened` says they are made for the list's rebuild positions.
+  std::array<std::vector<std::uint32_t>, 3> wall_at;
   bool walls_screened = false;
-  /// How many grains of block b the screen keeps for wall w.
+  /// How many grains of block b wall w's list holds.
   std::size_t wall_grain_count(std::size_t b, int w) const noexcept {
-    return wall_grains_at[3 * b + w + 1] - wall_grains_at[3 * b + w];
+    return wall_at[w][b + 1] - wall_at[w][b];
   }
   /// The near list: the list entries whose pair was, when it was made, within near_skin of
   /// touching. Between rebuilds of the Verlet list no pair comes closer by more than its skin,
@@ -346,11 +347,11 @@ private:
     const int nt = work.threads;
     // Measured sums per block, reduced in block order: the same bits for any thread count.
     std::vector<Partial> partial(Measure ? work.block_count() : 0);
-    // Every wall for every grain (no screen): after prepare() (all springs armed) or beyond
-    // the drift the screen allows.
-    const ThreadWork* const screen =
-        work.walls_screened && ctx.transverse_drift <= 0.5 * ctx.state.list.skin ? &work : nullptr;
-    if (!work.walls_screened) screen_walls(ctx);
+    // The walls' lists, made for the rebuild positions after prepare(); beyond the drift they
+    // allow (only with a forced rebuild interval), made for the positions of this evaluation,
+    // and again at the next one.
+    const bool far = !(ctx.transverse_drift <= 0.5 * ctx.state.list.skin);
+    if (far || !work.walls_screened) make_wall_lists(ctx, far);
     // All entries, and the near list made from them; or the near list alone.
     const bool use_near = work.near_skin > 0;
     const bool full = !use_near || ctx.refresh_near || !work.near_valid;
@@ -369,8 +370,8 @@ private:
         const std::size_t lo = work.blocks[b0];
         work.kept[k].clear();
         for (std::size_t b = b0; b < b1; ++b)
-          block<Measure>(ctx, b, tid, lo, screen, full, make_near ? x0 : nullptr, spread,
-                         work.kept[k], partial, records);
+          block<Measure>(ctx, b, tid, lo, full, make_near ? x0 : nullptr, spread, work.kept[k],
+                         partial, records);
         if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
       }
       if (nt > 1) {
@@ -418,10 +419,9 @@ private:
   /// reactions onto the partners: added at once from `lo` (the start of this thread's range)
   /// up, kept in `kept` below it.
   template <bool Measure>
-  void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t lo,
-             const ThreadWork* screen, bool full, const Vec3* near_x0, double& spread,
-             std::vector<ThreadWork::Reaction>& kept, std::vector<Partial>& partial,
-             const std::vector<ContactRecord>* records) {
+  void block(ForceLoopContext& ctx, std::size_t b, int tid, std::size_t lo, bool full,
+             const Vec3* near_x0, double& spread, std::vector<ThreadWork::Reaction>& kept,
+             std::vector<Partial>& partial, const std::vector<ContactRecord>* records) {
     Particles& p = ctx.state.particles;
     NeighbourList& nl = ctx.state.list;
     ThreadWork& work = ctx.work;
@@ -436,8 +436,7 @@ private:
     const std::size_t n = full ? find_pairs<true>(p, nl, work, pb, b, near_x0, spread, L, W)
                                : find_pairs<false>(p, nl, work, pb, b, nullptr, spread, L, W);
     load_pairs(p, nl, pb, n);
-    const std::size_t m =
-        find_walls(p, ctx.state.wall_history, wb, work.wall_touching.data(), screen, b, i0, i1, W);
+    const std::size_t m = find_walls(p, ctx.state.walls, wb, work.wall_touching.data(), work, b, W);
     evaluate_pairs<Measure>(pb, n, ctx.dt);
     evaluate_walls<Measure>(wb, m, ctx.dt);
     const Vec3 g = ctx.gravity, mg = m_ * g; // locals: F's stores could alias them
@@ -446,7 +445,7 @@ private:
       T[i] = Vec3{};
     }
     for (std::size_t k = 0; k < m; ++k)
-      scatter_wall<Measure>(p, ctx.state.wall_history, wb, k, F, T, part, rec);
+      scatter_wall<Measure>(p, ctx.state.walls, wb, k, F, T, part, rec);
     scatter_pairs<Measure>(p, nl, pb, n, lo, F, T, kept, part, rec, L, W);
   }
 
@@ -469,34 +468,26 @@ private:
     return image(xj, en.sx, en.sy, s);
   }
 
-  /// How far grain (x, r) reaches into wall w (> 0: touching): r - z, r - y and r - (W - y),
-  /// each exactly. One function for the screen in pass 1 and the wall lanes.
-  CHUTE_INLINE static double wall_overlap(int w, const Vec3& x, double r, double W) noexcept {
-    const double coord = w == kBase ? x.z : x.y;
-    const double c0 = w == kWallHigh ? W : 0.0, c1 = w == kWallHigh ? -1.0 : 1.0;
-    return r - (c0 + c1 * coord);
-  }
   static constexpr int kWalls = SideWalls ? 3 : 1;
 
-  /// The wall screen of the list's rebuild positions (ThreadWork::wall_grains).
-  void screen_walls(ForceLoopContext& ctx) const {
+  /// The walls' lists (ThreadWork::wall_at): for the list's rebuild positions, or with `now`
+  /// (or no rebuild positions) for the present ones; then cut by block.
+  void make_wall_lists(ForceLoopContext& ctx, bool now) const {
     ThreadWork& work = ctx.work;
     const Particles& p = ctx.state.particles;
     const std::vector<Vec3>& x0 = ctx.state.list.x_at_rebuild;
-    const double reach = 0.5 * ctx.state.list.skin * (1.0 + 1e-9), W = ctx.box.width;
-    const bool known = x0.size() == p.size(); // else every grain for every wall
-    const std::size_t nb = work.block_count();
-    work.wall_grains_at.assign(3 * nb + 1, 0);
-    work.wall_grains.clear();
-    for (std::size_t b = 0; b < nb; ++b)
-      for (int w = 0; w < 3; ++w) { // three slots a block, the walls a scene lacks left empty
-        if (w < kWalls)
-          for (std::size_t i = work.blocks[b]; i < work.blocks[b + 1]; ++i)
-            if (!known || !(wall_overlap(w, x0[i], Uniform ? r_ : p.r[i], W) <= -reach))
-              work.wall_grains.push_back(std::uint32_t(i));
-        work.wall_grains_at[3 * b + w + 1] = std::uint32_t(work.wall_grains.size());
-      }
-    work.walls_screened = true;
+    const bool at_rebuild = !now && x0.size() == p.size();
+    const double reach = 0.5 * ctx.state.list.skin * (1.0 + 1e-9);
+    ctx.state.walls.remake(p, at_rebuild ? x0 : p.x, ctx.box.width, kWalls, reach,
+                           Tangential::kHasHistory);
+    for (int w = 0; w < 3; ++w) {
+      const std::vector<std::uint32_t>& g = ctx.state.walls.grain[w];
+      std::vector<std::uint32_t>& at = work.wall_at[w];
+      at.resize(work.blocks.size());
+      for (std::size_t b = 0; b < work.blocks.size(); ++b)
+        at[b] = std::uint32_t(std::lower_bound(g.begin(), g.end(), work.blocks[b]) - g.begin());
+    }
+    work.walls_screened = at_rebuild;
   }
 
   /// Pass 1: the touching list entries of block b become lanes (their entry and grain; every
@@ -612,15 +603,13 @@ private:
     }
   }
 
-  /// Walls of grains [i0, i1) as lanes, wall by wall (base, y = 0, y = W), so each grain still
-  /// meets its walls in that order; the wall's normal, pointing into the grain, goes in the d
-  /// columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at rest:
-  /// the same law with its own constants. `screen`: the grains to test come from its
-  /// wall_grains, those of a wall no grain of the block can reach being none (null: every grain
-  /// of the block, every wall).
-  CHUTE_PASS std::size_t find_walls(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
-                                    ContactBatch& b, std::uint8_t* was, const ThreadWork* screen,
-                                    std::size_t blk, std::size_t i0, std::size_t i1,
+  /// Walls of block blk's grains as lanes, wall by wall (base, y = 0, y = W), so each grain
+  /// still meets its walls in that order; the wall's normal, pointing into the grain, goes in
+  /// the d columns and the overlap in kOverlap. A wall is a body of infinite radius and mass at
+  /// rest: the same law with its own constants. The grains tested are the block's slots of each
+  /// wall's list (ThreadWork::wall_at); a lane's j is its slot, where its spring is.
+  CHUTE_PASS std::size_t find_walls(const Particles& p, WallList& walls, ContactBatch& b,
+                                    std::uint8_t* was, const ThreadWork& work, std::size_t blk,
                                     double W) const noexcept {
     ContactBatch::Lane* const lane = b.lane.data();
     double* const delta = b.col(C::kOverlap);
@@ -633,26 +622,18 @@ private:
     };
     std::size_t m = 0;
     for (int w = 0; w < kWalls; ++w) {
-      [[maybe_unused]] Vec3* const h = history[w].data();
+      [[maybe_unused]] Vec3* const h = walls.spring[w].data();
       [[maybe_unused]] const std::uint8_t bit = std::uint8_t(1u << w);
-      const auto test = [&](std::size_t i) {
+      const std::uint32_t* const g = walls.grain[w].data();
+      for (std::uint32_t k = work.wall_at[w][blk], k1 = work.wall_at[w][blk + 1]; k < k1; ++k) {
+        const std::uint32_t i = g[k];
         const bool touching = !(overlap(w, i) <= 0.0); // NaN counts, as for pairs
-        lane[m] = {std::uint32_t(w), std::uint32_t(i), 0};
+        lane[m] = {std::uint32_t(w), i, k};
         m += touching;
-        if constexpr (Tangential::kHasHistory) __builtin_prefetch(h + i, 1, 3); // as for pairs
         if constexpr (Tangential::kHasHistory) {
-          if ((was[i] & bit) && !touching) h[i] = Vec3{}; // a contact that ended: rare
+          if ((was[i] & bit) && !touching) h[k] = Vec3{}; // a contact that ended: rare
           was[i] = std::uint8_t((was[i] & ~bit) | (touching ? bit : 0u));
         }
-      };
-      if (screen) { // the block's grains that can reach the wall, in order
-        const std::uint32_t* const g = screen->wall_grains.data();
-        for (std::uint32_t k = screen->wall_grains_at[3 * blk + w],
-                           k1 = screen->wall_grains_at[3 * blk + w + 1];
-             k < k1; ++k)
-          test(g[k]);
-      } else {
-        for (std::size_t i = i0; i < i1; ++i) test(i);
       }
     }
     double *const ri = b.col(C::kRi), *const mi = b.col(C::kMi);
@@ -672,7 +653,7 @@ private:
         ax[k] = a.x, ay[k] = a.y, az[k] = a.z;
       }
       if constexpr (Tangential::kHasHistory) {
-        const Vec3 h = history[w][i];
+        const Vec3 h = walls.spring[w][lane[k].j];
         hx[k] = h.x, hy[k] = h.y, hz[k] = h.z;
       }
     }
@@ -826,15 +807,15 @@ private:
 
   /// Pass 3, one wall lane.
   template <bool Measure>
-  static void scatter_wall(const Particles& p, std::array<std::vector<Vec3>, 3>& history,
-                           ContactBatch& b, std::size_t k, Vec3* F, Vec3* T, Partial* part,
+  static void scatter_wall(const Particles& p, WallList& walls, ContactBatch& b, std::size_t k,
+                           Vec3* F, Vec3* T, Partial* part,
                            std::vector<ContactRecord>* records) noexcept {
     const std::uint32_t w = b.lane[k].entry;
     const std::size_t i = b.lane[k].i;
     const Vec3 f = get3(b, C::kFx, k);
     F[i] += f;
     if constexpr (Tangential::kHasTorque) T[i] -= get3(b, C::kTix, k);
-    if constexpr (Tangential::kHasHistory) history[w][i] = get3(b, C::kHx, k);
+    if constexpr (Tangential::kHasHistory) walls.spring[w][b.lane[k].j] = get3(b, C::kHx, k);
     if constexpr (Measure) {
       part->wall_force[w] -= f;
       ++part->wall_contacts;

@@ -75,7 +75,13 @@ void save_engine_state(hid_t g, const EngineState& s) {
   h5::write(lg.id(), "images", es.data(), {hsize_t(nl.entries.size()), 4}); // sx, sy, kx, ky
   put_vec3(lg.id(), "history", nl.history);
   put_vec3(lg.id(), "x_at_rebuild", nl.x_at_rebuild);
-  for (int w = 0; w < 3; ++w) put_vec3(g, "wall_history_" + std::to_string(w), s.wall_history[w]);
+  // The walls' lists with their springs (wall_list.hpp): grain numbers ascending, one spring
+  // each (none without history).
+  for (int w = 0; w < 3; ++w) {
+    h5::Handle wg = h5::create_group(g, "wall_list_" + std::to_string(w));
+    h5::write(wg.id(), "grain", s.walls.grain[w]);
+    put_vec3(wg.id(), "spring", s.walls.spring[w]);
+  }
 }
 
 EngineState load_engine_state(hid_t g) {
@@ -145,8 +151,30 @@ EngineState load_engine_state(hid_t g) {
     relabel_pairs(nl, same);
   }
   nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);
-  for (int w = 0; w < 3; ++w)
-    s.wall_history[w] = get_vec3(g, "wall_history_" + std::to_string(w), N, true);
+  for (int w = 0; w < 3; ++w) {
+    const std::string name = "wall_list_" + std::to_string(w);
+    std::vector<std::uint32_t>& grain = s.walls.grain[w];
+    std::vector<Vec3>& spring = s.walls.spring[w];
+    if (h5::exists(g, name)) {
+      h5::Handle wg = h5::open_group(g, name);
+      grain = h5::read<std::uint32_t>(wg.id(), "grain");
+      spring = get_vec3(wg.id(), "spring", grain.size(), true);
+      for (std::size_t k = 0; k < grain.size(); ++k)
+        if (grain[k] >= N || (k > 0 && grain[k] <= grain[k - 1]))
+          throw InputError("the checkpoint's " + name +
+                           " names a grain out of range or out of order (damaged checkpoint)");
+    } else {
+      // Checkpoints before the walls had lists hold one spring per grain and wall: the grains
+      // with a spring are listed, and the first evaluation lists the rest (Simulation::
+      // load_state, ThreadWork::walls_screened), carrying these.
+      const auto dense = get_vec3(g, "wall_history_" + std::to_string(w), N, true);
+      for (std::size_t i = 0; i < dense.size(); ++i)
+        if (norm2(dense[i]) > 0) {
+          grain.push_back(std::uint32_t(i));
+          spring.push_back(dense[i]);
+        }
+    }
+  }
   return s;
 }
 

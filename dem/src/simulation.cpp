@@ -23,9 +23,6 @@ Simulation::Simulation(Scene scene, DerivedContacts contacts, Particles initial)
   gravity_ = {std::sin(scene_.angle), 0.0, -std::cos(scene_.angle)};
   select_force_loop();
   threads_ = scene_.threads > 0 ? scene_.threads : omp_get_max_threads();
-  const std::size_t n = state_.particles.size();
-  if (loop_->has_history())
-    for (auto& h : state_.wall_history) h.assign(n, Vec3{});
   work_ = std::make_unique<ThreadWork>();
   rebuild_list();
   compute_forces(nullptr, nullptr, 0.0); // the list was just built here
@@ -192,10 +189,7 @@ std::uint64_t Simulation::near_list_builds() const noexcept {
 void Simulation::load_state(EngineState s) {
   if (s.particles.size() == 0) throw InputError("checkpoint holds no grains");
   state_ = std::move(s);
-  select_force_loop(); // the loaded grains decide whether they share one size
-  if (loop_->has_history())
-    for (auto& h : state_.wall_history)
-      if (h.size() != state_.particles.size()) h.assign(state_.particles.size(), Vec3{});
+  select_force_loop();       // the loaded grains decide whether they share one size
   work_for_rebuild_ = ~0ull; // a loaded list may carry any rebuild count
 }
 

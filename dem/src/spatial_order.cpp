@@ -89,6 +89,7 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   for (std::size_t k = 0; k < n; ++k) new_of[old_of[k]] = std::uint32_t(k);
 
   relabel_pairs(s.list, new_of);
+  s.walls.relabel(new_of);
   std::vector<std::uint32_t>().swap(new_of);
   permute(s.list.x_at_rebuild, old_of);
 
@@ -104,7 +105,6 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   permute(p.id, old_of);
   permute(p.img_x, old_of);
   permute(p.img_y, old_of);
-  for (auto& h : s.wall_history) permute(h, old_of);
 }
 
 void relabel_pairs(NeighbourList& nl, const std::vector<std::uint32_t>& new_of) {

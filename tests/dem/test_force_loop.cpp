@@ -1,6 +1,7 @@
 // The force loop evaluates contacts in vector lanes, a block of grains at a time (find, load,
 // evaluate, add). These tests hold it to the plainest loop there is: every list entry and wall
 // in turn, through the same contact law, adding each force as it comes. Same bits required.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstring>
 
@@ -28,6 +29,10 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
   dem::Particles& p = s.particles;
   dem::NeighbourList& nl = s.list;
   const double L = box.length, W = box.width;
+  // The walls' lists for the list's rebuild positions, springs carried (the engine makes them
+  // once per rebuild; made again for the same positions they are the same).
+  s.walls.remake(p, nl.x_at_rebuild, W, SideWalls ? 3 : 1, 0.5 * nl.skin * (1.0 + 1e-9),
+                 Tangential::kHasHistory);
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double ri = p.r[i];
     p.f[i] = p.m[i] * g;
@@ -35,11 +40,16 @@ void reference_forces(dem::EngineState& s, const dem::ContactLaw<Tangential>& pa
     const Vec3 normals[3] = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
     const double overlaps[3] = {ri - p.x[i].z, ri - p.x[i].y, ri - (W - p.x[i].y)};
     for (int w = 0; w < (SideWalls ? 3 : 1); ++w) {
-      Vec3& h = s.wall_history[w][i];
+      const auto& listed = s.walls.grain[w];
+      Vec3* const hp = s.walls.find(w, std::uint32_t(i));
+      Vec3 none{};
+      Vec3& h = hp ? *hp : none;
       if (overlaps[w] <= 0.0) {
         if constexpr (Tangential::kHasHistory) h = Vec3{};
         continue;
       }
+      // A grain touching a wall must be on its list (else the engine would miss the contact).
+      REQUIRE(std::binary_search(listed.begin(), listed.end(), std::uint32_t(i)));
       ++walls;
       Vec3 v_rel = p.v[i];
       if constexpr (Tangential::kHasTorque) v_rel = v_rel - cross(ri * p.w[i], normals[w]);
@@ -183,7 +193,15 @@ Outcome compare(const std::vector<std::string>& sets, std::uint64_t steps, std::
     count(a.particles.f, b.particles.f);
     count(a.particles.t, b.particles.t);
     count(a.list.history, b.list.history);
-    for (int w = 0; w < 3; ++w) count(a.wall_history[w], b.wall_history[w]);
+    // The walls' springs grain by grain (a grain not listed has none: zero). The lists
+    // themselves may differ: a loop told no drift (infinite) lists for the present positions.
+    for (int w = 0; w < 3; ++w)
+      for (const auto* s : {&a.walls.grain[w], &b.walls.grain[w]})
+        for (const std::uint32_t i : *s) {
+          const dem::Vec3 *ha = a.walls.find(w, i), *hb = b.walls.find(w, i);
+          ++out.compared;
+          out.different += !same_bits(ha ? *ha : dem::Vec3{}, hb ? *hb : dem::Vec3{});
+        }
   };
   count_state(engine, reference);
   count_state(measured, reference);

@@ -53,7 +53,7 @@ TEST_CASE("resumed run equals the uninterrupted run bit for bit (serial)", "[dem
 
   for (const char* name :
        {"checkpoint/x", "checkpoint/v", "checkpoint/w", "checkpoint/f", "checkpoint/t",
-        "checkpoint/list/history", "checkpoint/wall_history_0", "checkpoint/wall_history_1",
+        "checkpoint/list/history", "checkpoint/wall_list_0/spring", "checkpoint/wall_list_1/spring",
         "particles/all/position/value", "particles/all/velocity/value", "particles/all/omega/value",
         "particles/all/position/time", "observables/V_L/value", "observables/kinetic_energy/value",
         "observables/force_base/value", "observables/force_wall_low/value",

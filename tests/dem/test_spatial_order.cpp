@@ -123,9 +123,13 @@ TEST_CASE("renumbering keeps every grain's data and every spring, and the run go
     CHECK(p1.inv_i[k] == p0.inv_i[i]);
     CHECK(p1.img_x[k] == p0.img_x[i]);
     CHECK(after.list.x_at_rebuild[k].y == before.list.x_at_rebuild[i].y);
-    for (int w = 0; w < 3; ++w) {
-      CHECK(after.wall_history[w][k].x == before.wall_history[w][i].x);
-      walls += norm2(before.wall_history[w][i]) > 0;
+    for (int w = 0; w < 3; ++w) { // listed before and after, with the same spring
+      const dem::Vec3 *h0 = before.walls.find(w, std::uint32_t(i)),
+                      *h1 = after.walls.find(w, std::uint32_t(k));
+      REQUIRE((h0 == nullptr) == (h1 == nullptr));
+      if (!h0) continue;
+      CHECK(h1->x == h0->x);
+      walls += norm2(*h0) > 0;
     }
   }
   CHECK(moved > p0.size() / 2);
@@ -240,6 +244,53 @@ TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's
   CHECK(differ == 0);
   CHECK(same_bits(loaded.list.history, now.list.history));
   std::remove(path.c_str());
+}
+
+TEST_CASE("a checkpoint with one wall spring per grain loads and runs on as the walls' lists",
+          "[dem][order][checkpoint]") {
+  // Checkpoints written before the walls had lists hold three dense arrays of springs, one per
+  // grain and wall. Loaded, the grains with a spring are listed and the first evaluation lists
+  // the rest: the run must go on bit for bit as from today's checkpoint.
+  auto sim = make(bed(1));
+  sim.run(400);
+  const dem::EngineState now = sim.save_state();
+  std::size_t springs_on_walls = 0;
+  const std::string a = "test_walls_new.h5", b = "test_walls_old.h5";
+  for (const std::string& path : {a, b}) {
+    dem::h5::Handle f = dem::h5::create_file(path);
+    dem::io::save_engine_state(f.id(), now);
+    if (path == b)
+      for (int w = 0; w < 3; ++w) {
+        const std::string name = "wall_list_" + std::to_string(w);
+        REQUIRE(H5Ldelete(f.id(), name.c_str(), H5P_DEFAULT) >= 0);
+        std::vector<double> dense(3 * now.particles.size(), 0.0);
+        for (std::size_t k = 0; k < now.walls.spring[w].size(); ++k) {
+          const dem::Vec3 h = now.walls.spring[w][k];
+          const std::size_t i = now.walls.grain[w][k];
+          dense[3 * i] = h.x, dense[3 * i + 1] = h.y, dense[3 * i + 2] = h.z;
+          springs_on_walls += norm2(h) > 0;
+        }
+        dem::h5::write(f.id(), "wall_history_" + std::to_string(w), dense.data(),
+                       {hsize_t(now.particles.size()), 3});
+      }
+  }
+  REQUIRE(springs_on_walls > 10); // 16 when written
+  const auto load = [](const std::string& path) {
+    dem::h5::Handle f = dem::h5::open_file(path, false);
+    return dem::io::load_engine_state(f.id());
+  };
+  const dem::EngineState old = load(b);
+  CHECK(old.walls.size() < now.walls.size()); // only the grains with a spring, so far
+  auto x = make(bed(1)), y = make(bed(1));
+  x.load_state(load(a));
+  y.load_state(old);
+  x.run(300);
+  y.run(300);
+  CHECK(same_bits(x.particles().x, y.particles().x));
+  CHECK(same_bits(x.particles().w, y.particles().w));
+  for (int w = 0; w < 3; ++w) CHECK(x.walls().grain[w] == y.walls().grain[w]);
+  std::remove(a.c_str());
+  std::remove(b.c_str());
 }
 
 TEST_CASE("a rebuild carries every surviving pair's spring and starts new pairs at zero, as the "

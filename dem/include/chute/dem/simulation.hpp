@@ -13,10 +13,9 @@
 #include "chute/dem/neighbour_list.hpp"
 #include "chute/dem/particles.hpp"
 #include "chute/dem/scene.hpp"
+#include "chute/dem/wall_list.hpp"
 
 namespace chute::dem {
-
-enum WallId : int { kBase = 0, kWallLow = 1, kWallHigh = 2 };
 
 /// What one force evaluation measured (only when asked: a measuring step costs more).
 struct StepTally {
@@ -43,7 +42,7 @@ struct EngineState {
   double time = 0;
   Particles particles;
   NeighbourList list;
-  std::array<std::vector<Vec3>, 3> wall_history;
+  WallList walls; ///< the walls' lists and springs (wall_list.hpp)
 };
 
 class ForceLoop;
@@ -72,9 +71,7 @@ public:
   const Scene& scene() const noexcept { return scene_; }
   const DerivedContacts& contacts() const noexcept { return contacts_; }
   const NeighbourList& neighbour_list() const noexcept { return state_.list; }
-  const std::array<std::vector<Vec3>, 3>& wall_history() const noexcept {
-    return state_.wall_history;
-  }
+  const WallList& walls() const noexcept { return state_.walls; }
   Vec3 gravity() const noexcept { return gravity_; }
   Periodicity box() const noexcept { return box_; }
   /// Name of the compiled force-loop variant (recorded in output files).
