@@ -286,8 +286,8 @@ struct ForceLoopContext {
   double dt;
   ThreadWork& work; // prepared for the current list
   /// The largest displacement of a grain across the channel (in y and z) since the list was
-  /// built; the wall screen (ThreadWork::wall_grains) holds up to skin/2. Unknown: infinity,
-  /// and every block meets every wall.
+  /// built; the walls' lists made for the rebuild positions (ThreadWork::wall_at) hold up to
+  /// skin/2. Beyond that, or unknown (infinity), they are made for the present positions.
   double transverse_drift = std::numeric_limits<double>::infinity();
   const HalfKick* kick = nullptr; ///< the step's second half kick, or none (forces only)
   /// Scan every list entry and make the near list anew (ThreadWork::near); else the near list

@@ -134,8 +134,10 @@ EngineState load_engine_state(hid_t g) {
   // lower grain: such a list is turned round, springs and all (the run goes on with the same
   // contacts; its round-off follows the new order of summation).
   bool by_lower = false, by_higher = false;
+  if (nl.offsets[0] != 0)
+    throw InputError("the checkpoint's neighbour list has offsets out of order (damaged)");
   for (std::size_t i = 0; i < N; ++i) {
-    if (nl.offsets[i] > nl.offsets[i + 1] || nl.offsets[0] != 0)
+    if (nl.offsets[i] > nl.offsets[i + 1])
       throw InputError("the checkpoint's neighbour list has offsets out of order (damaged)");
     for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
       if (nl.entries[e].j == i)

@@ -126,7 +126,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
       forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt));
   if (rebuild) rebuild_list();
   // How far any grain has moved across the channel since the list was built: the force loop's
-  // wall screen holds while that is below skin/2 (always, under the skin rule).
+  // walls' lists hold while that is below skin/2 (always, under the skin rule).
   const double transverse = rebuild  ? 0.0
                             : bounds ? std::sqrt(yz2)
                                      : std::numeric_limits<double>::infinity();

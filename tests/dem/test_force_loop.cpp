@@ -328,7 +328,7 @@ TEST_CASE("the wall screen skips far blocks and gives way when grains cross the 
     loop.compute(ctx, &t, nullptr);
     return t.wall_contacts;
   };
-  const std::size_t before = walls_met(0.0); // builds the screen (and meets every wall)
+  const std::size_t before = walls_met(0.0); // makes the walls' lists for the rebuild positions
   REQUIRE(work.walls_screened);
   // The highest grain of a block the screen keeps off the base.
   std::size_t top = s.particles.size();
@@ -341,16 +341,16 @@ TEST_CASE("the wall screen skips far blocks and gives way when grains cross the 
   const double dz = s.particles.x[top].z - 0.45; // onto the base, overlapping it by 0.05
   REQUIRE(dz > 0.5 * s.list.skin);
   s.particles.x[top].z = 0.45;
-  CHECK(walls_met(dz) == before + 1); // told the truth: every wall for every block
+  CHECK(walls_met(dz) == before + 1); // told the truth: lists for the present positions
   CHECK(walls_met(0.0) == before);    // told nothing moved: the screen keeps the block away
 }
 
 // The screen's fallback in a whole run: with a forced rebuild interval the list is never rebuilt
 // while a lone grain falls 2.5 D onto the base and drifts 3 D into a side wall, far beyond the
-// skin/2 the screen assumes. The step reports that drift, so every wall is tested again and the
-// run is the skin rule's (which rebuilds as the grain moves) bit for bit, bounces included
-// (but for x, wrapped at rebuilds);
-// with the screen alone the grain would fall through the base.
+// skin/2 the screen assumes. The step reports that drift, so the walls' lists are made for the
+// present positions and the run is the skin rule's (which rebuilds as the grain moves) bit for
+// bit, bounces included (but for x, wrapped at rebuilds); with the lists of the rebuild
+// positions alone the grain would fall through the base.
 TEST_CASE("a forced rebuild interval turns the wall screen off when grains cross the channel",
           "[dem][variants]") {
   const dem::Scene scene = test::scene(kChute);
