@@ -71,10 +71,14 @@ struct ContactBatch {
 struct ThreadWork {
   int threads = 1;
   std::vector<std::size_t> blocks; ///< block bounds: block b is grains [blocks[b], blocks[b+1])
-  std::vector<std::size_t> cut;    ///< threads + 1 bounds: thread k runs blocks [cut[k], cut[k+1])
-  std::vector<double> weight;      ///< per block: list entries + grains (a cost estimate)
-  std::vector<double> speed;       ///< per thread: weight per second, smoothed (rebalance())
-  std::vector<double> seconds;     ///< per thread: time of its range in the last evaluation
+  /// Per block, its first list entry (offsets[blocks[b]]), which the near list's scan needs
+  /// first: read from the offsets, a new cache line every block, it held up the whole block
+  /// once the state is larger than the cache (at 1e6 grains 4-5 % of a step).
+  std::vector<std::uint32_t> block_entry;
+  std::vector<std::size_t> cut; ///< threads + 1 bounds: thread k runs blocks [cut[k], cut[k+1])
+  std::vector<double> weight;   ///< per block: list entries + grains (a cost estimate)
+  std::vector<double> speed;    ///< per thread: weight per second, smoothed (rebalance())
+  std::vector<double> seconds;  ///< per thread: time of its range in the last evaluation
   /// A reaction onto a grain below its maker's range: the force on i (j gets -f) and the
   /// torque taken from j. Each thread keeps them in the order it makes them, in list order,
   /// which is the order each grain must receive them in.
@@ -183,11 +187,13 @@ struct ThreadWork {
       widest = std::max<std::size_t>(widest, nl.offsets[i + 1] - nl.offsets[i]);
     const std::size_t cap = std::max(kBlockEntries, widest);
     blocks.assign(1, 0);
+    block_entry.assign(1, nl.offsets.empty() ? 0 : nl.offsets[0]);
     weight.clear();
     for (std::size_t i0 = 0; i0 < n;) {
       std::size_t i1 = i0 + 1;
       while (i1 < n && i1 - i0 < kBlockGrains && nl.offsets[i1 + 1] - nl.offsets[i0] <= cap) ++i1;
       blocks.push_back(i1);
+      block_entry.push_back(nl.offsets[i1]);
       weight.push_back(double(nl.offsets[i1] - nl.offsets[i0] + (i1 - i0)));
       i0 = i1;
     }
@@ -511,7 +517,7 @@ private:
     const std::uint32_t* const off = nl.offsets.data();
     std::uint8_t* const was = work.entry_touching.data();
     const std::size_t i0 = work.blocks[blk], i1 = work.blocks[blk + 1];
-    const std::uint32_t e0 = off[i0];
+    const std::uint32_t e0 = work.block_entry[blk];
     std::uint64_t* const near = work.near.data() + (work.near.empty() ? 0 : e0);
     // Locals, not members: the flag stores could alias *this, and the compiler would reload.
     const Shifts shifts(L, W);
