@@ -5,3 +5,5 @@
 add_executable(chute_bench chute_bench.cpp)
 target_include_directories(chute_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dem/src)
 target_link_libraries(chute_bench PRIVATE chute_dem)
+# What streaming the engine's state costs on this machine, the floor under flat throughput.
+add_executable(chute_memory_stream memory_stream.cpp)

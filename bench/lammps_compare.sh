@@ -355,6 +355,7 @@ if [ -n "$SCALE" ]; then
       geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
     ps=$(val particle_steps_per_s "$o"); r=$(rss_kb "$o.time")
     [ -z "$first" ] && first=$ps
+    last=$ps; sizes="${sizes:-} $n"
     lcol="- | - | -"
     if [ "$SCALE_LAMMPS" = 1 ]; then
       lammps_run 1 "$WORK/scale_lmp_$s.txt" "$CELL" "$SCALE_STEPS" "$SCALE_STEPS" "$K" "$SCALE_W"
@@ -378,6 +379,16 @@ if [ -n "$SCALE" ]; then
   r=$(rss_kb "$o.time")
   say ""
   say "With list rebuilds (N = $n, 120 steps, the Verlet list rebuilt every 50: \`--rebuild-every 50\`): chute peak RSS $((r / 1024)) MiB, **$((r * 1024 / n)) B/grain**: the figure to hold against the target, since a flowing run rebuilds."
+  # The floor under a flat curve: the same arrays streamed with next to no arithmetic.
+  MS=$WORK/chute_memory_stream
+  $NICE g++ -std=c++17 -O3 -DNDEBUG "$ROOT/bench/memory_stream.cpp" -o "$MS"
+  say ""
+  say "What streaming the state costs (bench/memory_stream.cpp, 1 CPU, best of 5): a model step that touches the arrays a serial step touches, in the engine's layout and order, with next to no arithmetic. chute's step: $(calc "'%.1f' % (1e9 / $first)") ns per grain-step at the smallest N, $(calc "'%.1f' % (1e9 / $last)") at the largest ($(calc "'%+.1f' % (1e9 / $last - 1e9 / $first)")); compare the model's rise between the same N:"
+  say ""
+  pin_to 0
+  # shellcheck disable=SC2086 # the sizes are words
+  $PINCMD "$MS" $sizes | tee -a "$MD"
+  PINCMD=""
 fi
 say ""
 say "Load average at the end: $(cut -d' ' -f1-3 /proc/loadavg). Raw outputs: $WORK. This table: $MD"

@@ -1,0 +1,104 @@
+// What streaming the engine's state costs on this machine, with next to no arithmetic: the
+// floor under "flat throughput" (issue 5). A model step touches the arrays a serial step of the
+// bench scene touches, in the engine's layout and order, per grain: the drift (v, w, F, T, x,
+// the rebuild positions x0 and the single-precision near_at: read; v, w, x: written), the force
+// loop (its near-list slots, 8 B each, and touching flags, 1 B each, 4.2 per grain, of which 2.8
+// are read; the tangential springs of those entries, 24 B each, read and written; x, v, w read;
+// F, T written) and the closing kick (F, T read; v, w read and written). It prints the time per
+// grain-step from 1e3 to 1e6 grains, next to which chute_bench's own figures can be read: what
+// the engine loses between the two ends beyond this floor is its own.
+//
+//   chute_memory_stream [grains...]      (default 1e3 1e4 1e5 1e6)
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+namespace {
+
+struct Vec3 {
+  double x, y, z;
+};
+
+constexpr double kEntries = 4.2;    // list entries per grain (default skin, dense bed)
+constexpr std::size_t kNearPer = 3; // near-list entries per grain (2.8 in the bench bed)
+
+struct State {
+  std::vector<Vec3> x, v, w, f, t, x0, h;
+  std::vector<float> near_at;
+  std::vector<std::uint64_t> near;
+  std::vector<std::uint8_t> touching;
+  explicit State(std::size_t n)
+      : x(n, {1, 2, 3}), v(n, {1, 1, 1}), w(n, {1, 1, 1}), f(n, {0, 0, 1}), t(n, {0, 0, 0}),
+        x0(n, {1, 2, 3}), h(std::size_t(kEntries * n) + 8, {0, 0, 0}), near_at(3 * n, 0.f),
+        near(std::size_t(kEntries * n) + 8), touching(std::size_t(kEntries * n) + 8, 1) {
+    // Slot k of grain i: the entries of a grain lie together, the near ones first.
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < kNearPer; ++k) {
+        const std::size_t e = std::size_t(kEntries * i) + k;
+        near[std::size_t(kEntries * i) + k] = e | std::uint64_t(i > 0 ? i - 1 : 0) << 32;
+      }
+  }
+  double bytes_per_grain() const {
+    const double n = double(x.size());
+    return (7 * 24.0 * n + 12.0 * n + (24.0 + 8.0 + 1.0) * double(h.size())) / n;
+  }
+};
+
+double step(State& s, double dt) {
+  const std::size_t n = s.x.size();
+  double sink = 0;
+  for (std::size_t i = 0; i < n; ++i) { // drift, and the bounds it gathers
+    s.v[i].x += dt * s.f[i].x, s.v[i].y += dt * s.f[i].y, s.v[i].z += dt * s.f[i].z;
+    s.w[i].x += dt * s.t[i].x, s.w[i].y += dt * s.t[i].y, s.w[i].z += dt * s.t[i].z;
+    s.x[i].x += dt * s.v[i].x, s.x[i].y += dt * s.v[i].y, s.x[i].z += dt * s.v[i].z;
+    sink = std::max(sink, s.x[i].x - s.x0[i].x - s.near_at[3 * i]);
+  }
+  for (std::size_t i = 0; i < n; ++i) { // the force loop's memory traffic
+    const std::size_t e0 = std::size_t(kEntries * i);
+    double a = s.x[i].x + s.v[i].y + s.w[i].z;
+    for (std::size_t k = 0; k < kNearPer; ++k) {
+      const std::uint64_t q = s.near[e0 + k];
+      const std::size_t e = std::uint32_t(q), j = q >> 32;
+      a += s.x[j].y * double(s.touching[e]);
+      Vec3& h = s.h[e];
+      h.x += dt * a, h.y += dt, h.z += dt * h.x;
+    }
+    s.f[i] = {a, 1.0, 2.0};
+    s.t[i] = {a, 0.0, 1.0};
+  }
+  for (std::size_t i = 0; i < n; ++i) { // closing kick
+    s.v[i].x += dt * s.f[i].x, s.v[i].y += dt * s.f[i].y, s.v[i].z += dt * s.f[i].z;
+    s.w[i].x += dt * s.t[i].x, s.w[i].y += dt * s.t[i].y, s.w[i].z += dt * s.t[i].z;
+  }
+  return sink;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::size_t> sizes;
+  for (int a = 1; a < argc; ++a) sizes.push_back(std::size_t(std::atof(argv[a])));
+  if (sizes.empty()) sizes = {1000, 10000, 100000, 1000000};
+  std::printf("| grains | state B/grain | ns per grain-step (best of 5) | vs smallest |\n");
+  std::printf("|---|---|---|---|\n");
+  double first = 0;
+  for (const std::size_t n : sizes) {
+    State s(n);
+    const std::size_t steps = std::max<std::size_t>(3, std::size_t(2e7 / double(n)));
+    double best = 1e30, sink = 0;
+    for (int rep = 0; rep < 5; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (std::size_t k = 0; k < steps; ++k) sink += step(s, 1e-9);
+      const double sec =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      best = std::min(best, sec / double(steps * n) * 1e9);
+    }
+    if (first == 0) first = best;
+    std::printf("| %zu | %.0f | %.2f | %.2f |%s\n", n, s.bytes_per_grain(), best, first / best,
+                sink == 12345.0 ? " " : "");
+  }
+  return 0;
+}
