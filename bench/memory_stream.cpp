@@ -43,7 +43,7 @@ struct State {
   }
   double bytes_per_grain() const {
     const double n = double(x.size());
-    return (7 * 24.0 * n + 12.0 * n + (24.0 + 8.0 + 1.0) * double(h.size())) / n;
+    return (6 * 24.0 * n + 12.0 * n + (24.0 + 8.0 + 1.0) * double(h.size())) / n;
   }
 };
 
