@@ -345,7 +345,7 @@ if [ -n "$SCALE" ]; then
   say ""
   say "| target N | K | N | R | chute particle-steps/s | vs smallest | chute peak RSS | B/grain | LAMMPS particle-steps/s | LAMMPS peak RSS | B/grain |"
   say "|---|---|---|---|---|---|---|---|---|---|---|"
-  first=""; prev_n=""; prev_r=""
+  first=""; prev_n=""; prev_r=""; sizes=""
   for s in $SCALE; do
     K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
     R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
@@ -355,7 +355,7 @@ if [ -n "$SCALE" ]; then
       geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
     ps=$(val particle_steps_per_s "$o"); r=$(rss_kb "$o.time")
     [ -z "$first" ] && first=$ps
-    last=$ps; sizes="${sizes:-} $n"
+    last=$ps; sizes="$sizes $n"
     lcol="- | - | -"
     if [ "$SCALE_LAMMPS" = 1 ]; then
       lammps_run 1 "$WORK/scale_lmp_$s.txt" "$CELL" "$SCALE_STEPS" "$SCALE_STEPS" "$K" "$SCALE_W"

@@ -38,7 +38,7 @@ struct State {
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t k = 0; k < kNearPer; ++k) {
         const std::size_t e = std::size_t(kEntries * i) + k;
-        near[std::size_t(kEntries * i) + k] = e | std::uint64_t(i > 0 ? i - 1 : 0) << 32;
+        near[e] = e | std::uint64_t(i > 0 ? i - 1 : 0) << 32;
       }
   }
   double bytes_per_grain() const {
