@@ -1,10 +1,11 @@
 // What streaming the engine's state costs on this machine, with next to no arithmetic: the
 // floor under "flat throughput" (issue 5). A model step touches the arrays a serial step of the
-// bench scene touches, in the engine's layout and order, per grain: the drift (v, w, F, T, x,
-// the rebuild positions x0 and the single-precision near_at: read; v, w, x: written), the force
-// loop (its near-list slots, 8 B each, and touching flags, 1 B each, 4.2 per grain, of which 2.8
-// are read; the tangential springs of those entries, 24 B each, read and written; x, v, w read;
-// F, T written) and the closing kick (F, T read; v, w read and written). It prints the time per
+// bench scene touches, in the engine's layout and order, per grain, in the engine's two passes:
+// the force loop (its near-list slots, 8 B each, and touching flags, 1 B each, 4.2 per grain,
+// of which 2.8 are read; the tangential springs of those entries, 24 B each, read and written;
+// x, v, w read; F, T written), then the closing kick with the next step's opening kick and
+// drift (v, w, F, T, x, the rebuild positions x0 and the single-precision near_at: read; v, w,
+// x: written; Simulation::step's open steps). It prints the time per
 // grain-step from 1e3 to 1e6 grains, next to which chute_bench's own figures can be read: what
 // the engine loses between the two ends beyond this floor is its own.
 //
@@ -50,12 +51,6 @@ struct State {
 double step(State& s, double dt) {
   const std::size_t n = s.x.size();
   double sink = 0;
-  for (std::size_t i = 0; i < n; ++i) { // drift, and the bounds it gathers
-    s.v[i].x += dt * s.f[i].x, s.v[i].y += dt * s.f[i].y, s.v[i].z += dt * s.f[i].z;
-    s.w[i].x += dt * s.t[i].x, s.w[i].y += dt * s.t[i].y, s.w[i].z += dt * s.t[i].z;
-    s.x[i].x += dt * s.v[i].x, s.x[i].y += dt * s.v[i].y, s.x[i].z += dt * s.v[i].z;
-    sink = std::max(sink, s.x[i].x - s.x0[i].x - s.near_at[3 * i]);
-  }
   for (std::size_t i = 0; i < n; ++i) { // the force loop's memory traffic
     const std::size_t e0 = std::size_t(kEntries * i);
     double a = s.x[i].x + s.v[i].y + s.w[i].z;
@@ -69,9 +64,11 @@ double step(State& s, double dt) {
     s.f[i] = {a, 1.0, 2.0};
     s.t[i] = {a, 0.0, 1.0};
   }
-  for (std::size_t i = 0; i < n; ++i) { // closing kick
+  for (std::size_t i = 0; i < n; ++i) { // both kicks and the drift, and the bounds it gathers
     s.v[i].x += dt * s.f[i].x, s.v[i].y += dt * s.f[i].y, s.v[i].z += dt * s.f[i].z;
     s.w[i].x += dt * s.t[i].x, s.w[i].y += dt * s.t[i].y, s.w[i].z += dt * s.t[i].z;
+    s.x[i].x += dt * s.v[i].x, s.x[i].y += dt * s.v[i].y, s.x[i].z += dt * s.v[i].z;
+    sink = std::max(sink, s.x[i].x - s.x0[i].x - s.near_at[3 * i]);
   }
   return sink;
 }

@@ -88,6 +88,7 @@ struct ThreadWork {
   };
   std::vector<std::vector<Reaction>> kept; ///< per thread, this evaluation's
   std::vector<ContactBatch> pairs, walls;  ///< lane buffers, per thread
+  std::vector<DriftBounds> opened;         ///< per range: the bounds of the drift it opened
   /// Which list entries, and which walls of each grain (bit w), were touching when the forces
   /// of this state were last evaluated: a history is non-zero only there, so only contacts
   /// that just ended need their spring reset (a few stores, not one per entry apart).
@@ -209,6 +210,7 @@ struct ThreadWork {
     refit(near_at, near_skin > 0 ? n : 0);
     pairs.resize(threads);
     walls.resize(threads);
+    opened.assign(threads, DriftBounds{});
     for (auto& b : pairs) b.reserve(cap);
     for (auto& b : walls) b.reserve(3 * kBlockGrains);
     if (speed.size() != std::size_t(threads)) speed.assign(threads, 1.0); // kept across rebuilds
@@ -278,10 +280,50 @@ struct ThreadWork {
 struct HalfKick {
   double h = 0;          ///< dt/2
   double hm = 0, hw = 0; ///< h/m and h/I when every grain has the same (UniformGrain)
-  template <bool Spin, bool Uniform>
-  CHUTE_INLINE void apply(Particles& p, std::size_t i) const noexcept {
-    p.v[i] += (Uniform ? hm : h * p.inv_m[i]) * p.f[i];
-    if constexpr (Spin) p.w[i] += (Uniform ? hw : h * p.inv_i[i]) * p.t[i];
+  /// `Kicks` half kicks in a row (2: this step's second and the next step's first, the same
+  /// operations as one at a time), kept in registers and stored once: a store of v as three
+  /// doubles read back at once by the drift stalls store forwarding. Returns the new v.
+  template <bool Spin, bool Uniform, int Kicks = 1>
+  CHUTE_INLINE Vec3 apply(Particles& p, std::size_t i) const noexcept {
+    const double cm = Uniform ? hm : h * p.inv_m[i];
+    const Vec3 f = p.f[i];
+    Vec3 v = p.v[i];
+    for (int k = 0; k < Kicks; ++k) v += cm * f;
+    p.v[i] = v;
+    if constexpr (Spin) {
+      const double cw = Uniform ? hw : h * p.inv_i[i];
+      const Vec3 t = p.t[i];
+      Vec3 w = p.w[i];
+      for (int k = 0; k < Kicks; ++k) w += cw * t;
+      p.w[i] = w;
+    }
+    return v;
+  }
+};
+
+/// The drift of velocity Verlet, x += dt v, and its bounds (DriftBounds) from the list's rebuild
+/// positions x0 (none: null) and, with `near`, from where the near list was made. The one
+/// definition: Simulation::step's first half and the force loop's opening of the next step
+/// (ForceLoopContext::open_next) both call it.
+struct Drift {
+  double dt = 0;
+  const Vec3* x0 = nullptr;
+  const ThreadWork* near = nullptr;
+  CHUTE_INLINE void apply(Particles& p, std::size_t i, const Vec3& v,
+                          DriftBounds& b) const noexcept {
+    p.x[i] += dt * v;
+    if (x0) {
+      const Vec3 d = p.x[i] - x0[i];
+      b.lo = std::min(b.lo, d.x);
+      b.hi = std::max(b.hi, d.x);
+      b.yz2 = std::max(b.yz2, d.y * d.y + d.z * d.z);
+      if (near) {
+        const Vec3 e = near->since_near(d, i);
+        b.near_lo = std::min(b.near_lo, e.x);
+        b.near_hi = std::max(b.near_hi, e.x);
+        b.near_yz2 = std::max(b.near_yz2, e.y * e.y + e.z * e.z);
+      }
+    }
   }
 };
 
@@ -299,6 +341,11 @@ struct ForceLoopContext {
   /// Scan every list entry and make the near list anew (ThreadWork::near); else the near list
   /// is scanned, when it is valid.
   bool refresh_near = true;
+  /// Also open the next step: after the second half kick, each grain gets the next step's
+  /// first half kick and drift in the same pass (the caller asks for it when nothing looks at
+  /// the grains in between: one sweep of memory fewer per step, the same bits), and each
+  /// range's bounds go to ThreadWork::opened.
+  bool open_next = false;
 };
 
 class ForceLoop {
@@ -386,7 +433,13 @@ private:
           gather_reactions(ctx, k, work.blocks[work.cut[k]], work.blocks[work.cut[k + 1]]);
       }
       if (ctx.kick) // each range's forces are complete now (with threads: after the gather)
-        for (int k = tid; k < nt; k += got) kick(ctx, work.first_grain(k), work.end_grain(k));
+        for (int k = tid; k < nt; k += got) {
+          if (ctx.open_next)
+            work.opened[k] = kick_and_open(ctx, work.first_grain(k), work.end_grain(k), x0,
+                                           (full ? make_near : work.near_valid) ? &work : nullptr);
+          else
+            kick(ctx, work.first_grain(k), work.end_grain(k));
+        }
     }
     if (full) {
       work.near_valid = make_near;
@@ -417,6 +470,19 @@ private:
     const HalfKick k = *ctx.kick;
     Particles& p = ctx.state.particles;
     for (std::size_t i = i0; i < i1; ++i) k.template apply<Tangential::kHasTorque, Uniform>(p, i);
+  }
+  /// The same, then the next step's first half kick and drift (`near`: the near list the next
+  /// step will hold, whose bounds the drift gathers too).
+  static DriftBounds kick_and_open(ForceLoopContext& ctx, std::size_t i0, std::size_t i1,
+                                   const Vec3* x0, const ThreadWork* near) noexcept {
+    const HalfKick k = *ctx.kick;
+    const Drift d{ctx.dt, x0, x0 ? near : nullptr};
+    Particles& p = ctx.state.particles;
+    DriftBounds b;
+    for (std::size_t i = i0; i < i1; ++i) {
+      d.apply(p, i, k.template apply<Tangential::kHasTorque, Uniform, 2>(p, i), b);
+    }
+    return b;
   }
 
   /// One block of grains, in passes: find the touching list entries and walls (no branch on the

@@ -858,7 +858,16 @@ RunOutcome Driver::run() {
     const bool measure_step = series || sample || k % kOverlapCheckEvery == 0;
     if (measure_step) tally = StepTally{};
     records.clear();
-    sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr);
+    // When nothing below looks at the grains after step k, the step leaves step k + 1 open
+    // (Simulation::step): one pass over the grains fewer, the same bits. A signal that comes
+    // meanwhile stops the run one step later, at a whole step.
+    const bool watched =
+        measure_step || ctl_.after_step || k % kGrainCheckEvery == 0 || k == ds_.end_step ||
+        (n_snap_ && k % n_snap_ == 0) || (n_ckpt_ && k % n_ckpt_ == 0) || k % kClockEvery == 0 ||
+        g_signal != 0 ||
+        (ctl_.stop_after_time >= 0 && static_cast<double>(k) * sim_->dt() >= ctl_.stop_after_time);
+    sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr,
+               !watched);
     if (ctl_.after_step) ctl_.after_step(*sim_, k);
     if (k % kGrainCheckEvery == 0 || k == ds_.end_step) {
       const Trip t = check_grains(*sim_);
@@ -882,8 +891,8 @@ RunOutcome Driver::run() {
       output_seconds_ +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
     }
-    const bool stop_now =
-        g_signal != 0 || (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
+    const bool stop_now = (g_signal != 0 && !sim_->open()) ||
+                          (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
     bool checkpoint = n_ckpt_ && k % n_ckpt_ == 0 && k < ds_.end_step;
     if (k % kClockEvery == 0 || stop_now) {
       const auto now = std::chrono::steady_clock::now();

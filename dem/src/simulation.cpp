@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/lammps_data.hpp"
@@ -51,100 +52,96 @@ void Simulation::prepare_threads() {
 }
 
 void Simulation::compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
-                                double transverse_drift, const HalfKick* kick, bool refresh_near) {
+                                double transverse_drift, const HalfKick* kick, bool refresh_near,
+                                bool open_next) {
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
-  ForceLoopContext ctx{state_,           box_, gravity_,    contacts_.dt, *work_,
-                       transverse_drift, kick, refresh_near};
+  ForceLoopContext ctx{state_,           box_, gravity_,     contacts_.dt, *work_,
+                       transverse_drift, kick, refresh_near, open_next};
   loop_->compute(ctx, tally, records);
 }
 
-void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records) {
+void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records, bool leave_open) {
   Particles& p = state_.particles;
   const double h = 0.5 * contacts_.dt, dt = contacts_.dt;
   const int nt = threads_;
   // Velocity Verlet: half kick, drift, forces at the new positions, half kick. Grain by grain,
-  // so splitting the loops among threads changes no bit.
-  // The drift also gathers the displacement bounds since the last rebuild (min/max are exact
-  // in any order), which settle most steps' rebuild check without its two passes.
+  // so splitting the loops among threads changes no bit. A step the last one opened
+  // (leave_open) starts at its forces: the same operations on each grain, in the same order.
   const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
   const bool bounds = x0.size() == p.size();
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
-  // The same bounds for the near list (ThreadWork::near), from where it was made.
-  double near_lo = lo, near_hi = hi, near_yz2 = 0.0;
-  // One pass over the grains per half step (spins in the same pass: one sweep of memory, not
-  // two); a scene without rotation has no spin code in its loops. Each thread takes the grains
-  // of its force-loop range (ThreadWork), whose data are then in its own cache.
+  DriftBounds b;
   if (work_for_rebuild_ != state_.list.rebuild_count) prepare_threads();
   const ThreadWork& work = *work_;
-  const bool near_bounds = bounds && work.near_valid; // gather the near list's bounds too
+  // The near list's bounds too, when it holds one.
+  const bool near_bounds = bounds && work.near_valid;
   // One grain size: 1/m and 1/I are constants (the values every grain holds: the same bits).
   // The loop's grain decides, so the kicks take the force loop's path. Plain doubles, not a
   // HalfKick, go into the parallel region: GCC passes those by value, and a shared struct was
   // reloaded at every grain (12 % of a step).
   const UniformGrain* const grain = loop_->grain();
   const double hm = grain ? h * grain->inv_m : 0.0, hw = grain ? h * grain->inv_i : 0.0;
-  const auto first_half = [&]<bool Spin, bool Uniform>() {
-#pragma omp parallel num_threads(nt) if (nt > 1) reduction(min                                     \
-                                                           : lo, near_lo)                          \
-    reduction(max                                                                                  \
-              : hi, yz2, near_hi, near_yz2)
-    {
-      const int tid = nt > 1 ? omp_get_thread_num() : 0, got = nt > 1 ? omp_get_num_threads() : 1;
-      work.for_grains_of(tid, got, [&](std::size_t i) {
-        HalfKick{h, hm, hw}.template apply<Spin, Uniform>(p, i);
-        p.x[i] += dt * p.v[i];
-        if (bounds) {
-          const Vec3 d = p.x[i] - x0[i];
-          lo = std::min(lo, d.x);
-          hi = std::max(hi, d.x);
-          yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
-          if (near_bounds) {
-            const Vec3 e = work.since_near(d, i);
-            near_lo = std::min(near_lo, e.x);
-            near_hi = std::max(near_hi, e.x);
-            near_yz2 = std::max(near_yz2, e.y * e.y + e.z * e.z);
-          }
-        }
-      });
-    }
-  };
-  // The four compiled first halves: with or without spins, one grain size or per-grain sizes.
-  const auto half = [&](const auto& pass) {
+  if (opened_) {
+    b = opened_bounds_;
+    opened_ = false;
+  } else {
+    // One pass over the grains per half step (spins in the same pass: one sweep of memory,
+    // not two); a scene without rotation has no spin code in its loops. Each thread takes the
+    // grains of its force-loop range (ThreadWork), whose data are then in its own cache.
+    const Drift drift{dt, bounds ? x0.data() : nullptr, near_bounds ? &work : nullptr};
+    const auto first_half = [&]<bool Spin, bool Uniform>() {
+#pragma omp parallel num_threads(nt) if (nt > 1)
+      {
+        const int tid = nt > 1 ? omp_get_thread_num() : 0;
+        const int got = nt > 1 ? omp_get_num_threads() : 1;
+        DriftBounds mine;
+        work.for_grains_of(tid, got, [&](std::size_t i) {
+          drift.apply(p, i, HalfKick{h, hm, hw}.template apply<Spin, Uniform>(p, i), mine);
+        });
+#pragma omp critical(chute_drift_bounds)
+        b.merge(mine);
+      }
+    };
+    // The four compiled first halves: with or without spins, one grain size or per-grain sizes.
     if (rotation_ && grain)
-      pass.template operator()<true, true>();
+      first_half.template operator()<true, true>();
     else if (rotation_)
-      pass.template operator()<true, false>();
+      first_half.template operator()<true, false>();
     else if (grain)
-      pass.template operator()<false, true>();
+      first_half.template operator()<false, true>();
     else
-      pass.template operator()<false, false>();
-  };
-  half(first_half);
+      first_half.template operator()<false, false>();
+  }
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
-  const bool surely_within = bounds && state_.list.surely_within_skin(lo, hi, yz2);
+  const bool surely_within = bounds && state_.list.surely_within_skin(b.lo, b.hi, b.yz2);
   const bool rebuild =
       forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt));
   if (rebuild) rebuild_list();
   // How far any grain has moved across the channel since the list was built: the force loop's
   // walls' lists hold while that is below skin/2 (always, under the skin rule).
   const double transverse = rebuild  ? 0.0
-                            : bounds ? std::sqrt(yz2)
+                            : bounds ? std::sqrt(b.yz2)
                                      : std::numeric_limits<double>::infinity();
   // The near list holds unless the Verlet list was rebuilt (new entries, new blocks; its arrays
   // are freed then and not read) or some grain may have moved more than near_skin/2
   // since it was made.
   const bool near_holds =
-      !rebuild && near_bounds && work.near_holds(near_lo, near_hi, near_yz2, p, x0, nt);
+      !rebuild && near_bounds && work.near_holds(b.near_lo, b.near_hi, b.near_yz2, p, x0, nt);
   // The second half kick: the force loop's, each thread on its own grains once their forces
-  // are complete (no parallel region of its own; HalfKick::apply, as above).
+  // are complete (no parallel region of its own; HalfKick::apply, as above), and with
+  // leave_open the next step's first half after it.
   const HalfKick kick{h, hm, hw};
-  compute_forces(tally, records, transverse, &kick, !near_holds);
+  compute_forces(tally, records, transverse, &kick, !near_holds, leave_open);
+  if (leave_open) {
+    opened_bounds_ = DriftBounds{};
+    for (const DriftBounds& o : work_->opened) opened_bounds_.merge(o);
+    opened_ = true;
+  }
   ++state_.step;
   state_.time = static_cast<double>(state_.step) * dt;
 }
 
 void Simulation::run(std::uint64_t steps) {
-  for (std::uint64_t s = 0; s < steps; ++s) step();
+  for (std::uint64_t s = 0; s < steps; ++s) step(nullptr, nullptr, s + 1 < steps);
 }
 
 double Simulation::kinetic_translational() const noexcept {
@@ -186,9 +183,15 @@ std::uint64_t Simulation::near_list_builds() const noexcept {
   return work_->near_made;
 }
 
+EngineState Simulation::save_state() const {
+  if (opened_) throw std::logic_error("Simulation::save_state: the next step is open");
+  return state_;
+}
+
 void Simulation::load_state(EngineState s) {
   if (s.particles.size() == 0) throw InputError("checkpoint holds no grains");
   state_ = std::move(s);
+  opened_ = false;           // a saved state is a whole step's
   select_force_loop();       // the loaded grains decide whether they share one size
   work_for_rebuild_ = ~0ull; // a loaded list may carry any rebuild count
 }

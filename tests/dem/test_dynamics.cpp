@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/lammps_data.hpp"
@@ -198,6 +199,61 @@ TEST_CASE("the near list scans fewer entries and gives the whole list's bits", "
     for (std::size_t i = 0; i < pa.size(); ++i)
       differ += !same(pa.x[i], pb.x[i]) || !same(pa.v[i], pb.v[i]) || !same(pa.w[i], pb.w[i]) ||
                 pa.img_x[i] != pb.img_x[i];
+    CHECK(differ == 0);
+  }
+}
+
+TEST_CASE("a step that opens the next gives whole steps' bits", "[dem][dynamics][open]") {
+  // Simulation::run leaves each step but its last open: the second half kick, the next first
+  // half kick and the drift in one pass. The same operations on each grain in the same order,
+  // so the same bits as step() at a time, for every compiled first half (spins or none, one
+  // grain size or sizes read per grain), with threads, through list rebuilds and near-list
+  // remakes (their checks read the open drift's bounds). A kick dropped or doubled, or stale
+  // bounds, would show.
+  const auto chute = std::vector<std::string>{"geometry.length=8", "geometry.width=7",
+                                              "geometry.holdup=3", "geometry.angle_deg=30",
+                                              "initial.speed=1.5", "contact.stiffness=2e4"};
+  const std::vector<std::pair<const char*, std::vector<std::string>>> cases{
+      {"spins, one grain size", {"run.threads=1"}},
+      {"frictionless: no spins", {"run.threads=1", "grain.friction=0", "wall.friction=0"}},
+      {"sizes per grain", {"run.threads=1", "contact.force_loop=\"general\""}},
+      {"two threads", {"run.threads=2"}},
+  };
+  for (const auto& [name, extra] : cases) {
+    INFO(name);
+    const auto s = test::scene(chute + extra);
+    auto whole = make(s, dem::make_initial_packing(s));
+    auto open = make(s, dem::make_initial_packing(s));
+    const int steps = 2000;
+    for (int k = 0; k < steps; ++k) whole.step();
+    // Open runs of 3 .. 39 steps, each closed by a measured whole step.
+    for (int done = 0, len = 3; done < steps; done += len, len = len % 37 + 3) {
+      len = std::min(len, steps - done);
+      for (int k = 0; k + 1 < len; ++k) {
+        open.step(nullptr, nullptr, true);
+        REQUIRE(open.open());
+      }
+      if (len > 1) CHECK_THROWS_AS(open.save_state(), std::logic_error);
+      dem::StepTally t;
+      open.step(&t);
+      CHECK_FALSE(open.open());
+    }
+    REQUIRE(open.step_count() == whole.step_count());
+    CHECK_FALSE(open.open());
+    CHECK(whole.neighbour_list().rebuild_count > 3);
+    CHECK(open.neighbour_list().rebuild_count == whole.neighbour_list().rebuild_count);
+    CHECK(open.near_list_builds() == whole.near_list_builds());
+    const auto same = [](const dem::Vec3& u, const dem::Vec3& v) {
+      return u.x == v.x && u.y == v.y && u.z == v.z;
+    };
+    const auto &pa = whole.particles(), &pb = open.particles();
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < pa.size(); ++i)
+      differ += !same(pa.x[i], pb.x[i]) || !same(pa.v[i], pb.v[i]) || !same(pa.w[i], pb.w[i]) ||
+                pa.img_x[i] != pb.img_x[i];
+    const auto &ha = whole.neighbour_list().history, &hb = open.neighbour_list().history;
+    REQUIRE(ha.size() == hb.size());
+    for (std::size_t e = 0; e < ha.size(); ++e) differ += !same(ha[e], hb[e]);
     CHECK(differ == 0);
   }
 }

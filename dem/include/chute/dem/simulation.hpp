@@ -3,8 +3,10 @@
 // walls (y = 0, W) or periodic in y, periodic in x, open at the top, gravity g(sin th, 0, -cos th).
 // Velocity Verlet with half-step velocities, spin included. The force loop is one compiled
 // variant chosen at setup for the scene's effects (friction/history, side walls, grain sizes).
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -49,6 +51,21 @@ class ForceLoop;
 struct ThreadWork;
 struct HalfKick;
 
+/// What the drift gathers besides moving the grains: each grain's displacement since the list's
+/// rebuild, as the streamwise range [lo, hi] and the largest transverse square, and the same
+/// since the near list was made. They settle most steps' rebuild and near-list checks without
+/// their own passes; min and max are exact in any order, so any split among threads gives the
+/// same bounds.
+struct DriftBounds {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
+  double near_lo = lo, near_hi = hi, near_yz2 = 0.0;
+  void merge(const DriftBounds& o) noexcept {
+    lo = std::min(lo, o.lo), hi = std::max(hi, o.hi), yz2 = std::max(yz2, o.yz2);
+    near_lo = std::min(near_lo, o.near_lo), near_hi = std::max(near_hi, o.near_hi);
+    near_yz2 = std::max(near_yz2, o.near_yz2);
+  }
+};
+
 class Simulation {
 public:
   Simulation(Scene scene, DerivedContacts contacts, Particles initial);
@@ -58,12 +75,21 @@ public:
 
   /// Advances one step. With `tally`, the forces of this step are also measured; with
   /// `records`, every contact is listed (for stresses).
-  void step(StepTally* tally = nullptr, std::vector<ContactRecord>* records = nullptr);
+  /// With `leave_open`, the step ends with the next one's first half kick and drift, done in
+  /// its own last pass over the grains (one sweep of memory fewer): the caller promises to
+  /// call step() next and to look at nothing before that (the grains are half a step ahead
+  /// then; open() says so). The same bits as without.
+  void step(StepTally* tally = nullptr, std::vector<ContactRecord>* records = nullptr,
+            bool leave_open = false);
+  /// `steps` steps, each but the last leaving the next open.
   void run(std::uint64_t steps);
 
   double time() const noexcept { return state_.time; }
   double dt() const noexcept { return contacts_.dt; }
   std::uint64_t step_count() const noexcept { return state_.step; }
+  /// The last step left the next one open (step(..., leave_open)): the grains are half a step
+  /// ahead of step_count() until the next step().
+  bool open() const noexcept { return opened_; }
   const Particles& particles() const noexcept { return state_.particles; }
   /// Positions and velocities may be changed; radii and masses not (the force loop was chosen
   /// for them: load_state() with new grains instead).
@@ -85,7 +111,8 @@ public:
   /// Mean streamwise velocity V_L = sum m v_x / sum m.
   double mean_velocity_x() const noexcept;
 
-  EngineState save_state() const { return state_; }
+  /// Throws std::logic_error while the next step is open (open()): that state is no step's.
+  EngineState save_state() const;
   /// The state itself, for writing it out without a copy (a checkpoint of 1e6 grains would
   /// otherwise hold the run's memory twice).
   const EngineState& state() const noexcept { return state_; }
@@ -101,7 +128,7 @@ private:
   /// `refresh_near`: scan the whole Verlet list and make the near list anew (ThreadWork).
   void compute_forces(StepTally* tally, std::vector<ContactRecord>* records,
                       double transverse_drift, const HalfKick* kick = nullptr,
-                      bool refresh_near = true);
+                      bool refresh_near = true, bool open_next = false);
   void rebuild_list(); // renumbers the grains first when their order has decayed
   void prepare_threads();
   void select_force_loop(); // for the scene's effects and the grains' sizes
@@ -116,6 +143,8 @@ private:
   int threads_ = 1;
   std::unique_ptr<ThreadWork> work_;       // how the grains are shared among threads
   std::uint64_t work_for_rebuild_ = ~0ull; // the list rebuild work_ was cut for
+  bool opened_ = false;                    // the last step left the next open
+  DriftBounds opened_bounds_;              // the bounds of that drift
 };
 
 /// Random, non-overlapping initial packing of N = 6 H L W / pi grains, reproducible from the seed.
