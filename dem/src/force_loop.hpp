@@ -165,8 +165,11 @@ struct ThreadWork {
   }
 
   /// A block of grains holds at most this many list entries and grains: enough lanes to keep
-  /// the vector units busy, few enough that the lane buffers stay in the L1/L2 cache.
-  static constexpr std::size_t kBlockEntries = 256, kBlockGrains = 128;
+  /// the vector units busy and to spread each block's fixed costs, few enough that the lane
+  /// buffers stay in the L2 cache. In a dense bed (4.2 entries per grain) the two bounds meet
+  /// (122 and 128 grains); 512 entries ran 3-4.5 % faster than 256 from 1e3 to 1e6 grains and on 2
+  /// threads (session 11, pinned A/B), 1024 no faster than 512.
+  static constexpr std::size_t kBlockEntries = 512, kBlockGrains = 128;
   static_assert(kBlockGrains <= 128, "NearEntry holds a grain of its block in 7 bits");
 
   /// Frees what prepare() makes for one list (per entry: the touching flags and the near
