@@ -24,6 +24,7 @@
 #   PROFILE [1] PROFILE_REPS [50] PERF [auto; 0: off]
 #   VARIANTS [1] DIAG_DURATION [2.0]
 #   SCALE ["1e3 1e4 1e5 1e6"; "" skips the sweep] SCALE_W [6.8] SCALE_STEPS [500] SCALE_LAMMPS [1]
+#   SCALE_ROUNDS [3] rounds through all N (the sweep's ratios: medians of same-round ratios)
 #   RESULTS [bench/results] WORK [$BUILD/bench-out]
 #   PIN [auto; 0: off] serial timing runs pinned (taskset): both codes of a pair on one CPU, the
 #       CPU alternating with the repetition. On a VM the vCPUs may run at different speeds for
@@ -38,7 +39,7 @@ SMOKE=${SMOKE:-0}
 if [ "$SMOKE" = 1 ]; then # every stage once, in seconds: checks the script, measures nothing
   : "${W:=6.8}" "${STEPS:=200}" "${REPS:=1}" "${SETTLE_MAX:=4000}" "${PHYS_STEPS:=400}"
   : "${PHYS_EVERY:=200}" "${ENS:=2}" "${PROFILE_REPS:=5}" "${DIAG_DURATION:=0.05}"
-  : "${SCALE=1e3 1e4}" "${SCALE_STEPS:=50}"
+  : "${SCALE=1e3 1e4}" "${SCALE_STEPS:=50}" "${SCALE_ROUNDS:=2}"
 fi
 L=${L:-20} W=${W:-68} H=${H:-4} THETA=${THETA:-30}
 STEPS=${STEPS:-5000} REPS=${REPS:-3} THREADS=${THREADS:-1 2}
@@ -47,7 +48,7 @@ PHYS_STEPS=${PHYS_STEPS:-20000} PHYS_EVERY=${PHYS_EVERY:-2000} ENS=${ENS:-3} PER
 PROFILE=${PROFILE:-1} PROFILE_REPS=${PROFILE_REPS:-50} PERF=${PERF:-auto}
 VARIANTS=${VARIANTS:-1} DIAG_DURATION=${DIAG_DURATION:-2.0}
 SCALE=${SCALE-1e3 1e4 1e5 1e6} SCALE_W=${SCALE_W:-6.8} SCALE_STEPS=${SCALE_STEPS:-500}
-SCALE_LAMMPS=${SCALE_LAMMPS:-1}
+SCALE_LAMMPS=${SCALE_LAMMPS:-1} SCALE_ROUNDS=${SCALE_ROUNDS:-3}
 PIN=${PIN:-auto}
 WORK=${WORK:-$BUILD/bench-out$([ "$SMOKE" = 1 ] && echo -smoke || true)}
 if [ "$SMOKE" = 1 ]; then RESULTS=${RESULTS:-$WORK/results}; else RESULTS=${RESULTS:-$ROOT/bench/results}; fi
@@ -154,7 +155,7 @@ say ""
 say "- date: $(date -u +%FT%TZ); machine: $(uname -n), $(nproc --all) cores, $(lscpu | awk -F: '/Model name/{gsub(/^ +/,"",$2);print $2; exit}'), $(uname -sr); load average at start: $LOAD0"
 say "- commit: $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown) ($(git -C "$ROOT" describe --always --dirty 2>/dev/null || echo unknown)); chute: $("$CHUTE" --version 2>/dev/null | head -1); $(g++ --version | head -1)"
 say "- LAMMPS: $(lmp -h 2>/dev/null | awk 'NF{print; exit}' | sed 's/^ *//'), Debian $(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo '?'); $(mpirun --version 2>/dev/null | head -1)"
-say "- command: \`SMOKE=$SMOKE L=$L W=$W H=$H THETA=$THETA STEPS=$STEPS REPS=$REPS THREADS=\"$THREADS\" PHYS_STEPS=$PHYS_STEPS ENS=$ENS PERTURB=$PERTURB SCALE=\"$SCALE\" SCALE_STEPS=$SCALE_STEPS DIAG_DURATION=$DIAG_DURATION bench/lammps_compare.sh\`"
+say "- command: \`SMOKE=$SMOKE L=$L W=$W H=$H THETA=$THETA STEPS=$STEPS REPS=$REPS THREADS=\"$THREADS\" PHYS_STEPS=$PHYS_STEPS ENS=$ENS PERTURB=$PERTURB SCALE=\"$SCALE\" SCALE_STEPS=$SCALE_STEPS SCALE_ROUNDS=$SCALE_ROUNDS DIAG_DURATION=$DIAG_DURATION bench/lammps_compare.sh\`"
 say "- scene: L = $L, W = $W, H = $H (N = $N), theta = $THETA deg, default coefficients, contact.limit_damping = false (both codes), dt = $(val dt $C); packing settled in chute (theta = 0, e = 0.5, $(val settle_steps "$DATA.txt") steps, KE/N = $(val KE_per_grain "$DATA.txt"), settled: $(val settled "$DATA.txt"), $(val contacts_per_grain "$DATA.txt") contacts per grain), written as a LAMMPS data file that both codes read"
 say "- constants given to LAMMPS (chute's derived ones): grain kn $(val grain_kn $C), gamma_n $(val grain_gamma_n $C), kt $(val grain_kt $C), gamma_t $(val grain_gamma_t $C), mu $(val grain_mu $C); wall kn $(val wall_kn $C), gamma_n $(val wall_gamma_n $C), kt $(val wall_kt $C), gamma_t $(val wall_gamma_t $C), mu $(val wall_mu $C)"
 if awk -v l="${LOAD0%% *}" 'BEGIN{exit !(l > 0.5)}'; then
@@ -343,27 +344,43 @@ if [ -n "$SCALE" ]; then
   say ""
   say "How: one 20 x $SCALE_W cell (N0 = $N0, H = $H) settled once, replicated K times along x (L = 20 K; chute_bench --replicate-x K, LAMMPS \`replicate K 1 1\`). The replicas stay identical (periodic in x), so the work per grain is the same by construction and only N changes. chute: median of R in-process repeats from the same start (R x N x steps ~ 1e7); peak RSS of the whole process (/usr/bin/time -v; with R > 1 it holds a second copy of the engine state, so read memory from the R = 1 rows)."
   say ""
+  say "Rounds: $SCALE_ROUNDS, each through every N in turn (chute; LAMMPS in the first only), so a slow phase of the VM lands on all N alike: particle-steps/s is the median over rounds, \"vs smallest\" the median over rounds of the ratio to the smallest N in the same round (each round's ratios in brackets), peak RSS from the first round."
+  say ""
   say "| target N | K | N | R | chute particle-steps/s | vs smallest | chute peak RSS | B/grain | LAMMPS particle-steps/s | LAMMPS peak RSS | B/grain |"
   say "|---|---|---|---|---|---|---|---|---|---|---|"
-  first=""; prev_n=""; prev_r=""; sizes=""
+  declare -A SPS SRSS SLCOL
+  for round in $(seq "$SCALE_ROUNDS"); do
+    for s in $SCALE; do
+      K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
+      R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
+      o=$WORK/scale_${s}_$round.txt
+      pin_to 0 # one CPU for the whole sweep: its ratios compare sequential runs
+      chute_run "$o" "$CELL" "$SCALE_STEPS" --replicate-x "$K" --repeat "$R" "${SCENE[@]}" \
+        geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
+      PINCMD=""
+      SPS[$s]+=" $(val particle_steps_per_s "$o")"
+      if [ "$round" = 1 ]; then
+        SRSS[$s]=$(rss_kb "$o.time")
+        SLCOL[$s]="- | - | -"
+        if [ "$SCALE_LAMMPS" = 1 ]; then
+          lammps_run 1 "$WORK/scale_lmp_$s.txt" "$CELL" "$SCALE_STEPS" "$SCALE_STEPS" "$K" "$SCALE_W"
+          lr=$(rss_kb "$WORK/scale_lmp_$s.txt.time")
+          SLCOL[$s]="$(fmt "$(lmp_pss "$WORK/scale_lmp_$s.txt")") | $((lr / 1024)) MiB | $((lr * 1024 / n))"
+        fi
+      fi
+    done
+  done
+  first_s=${SCALE%% *}
+  first=$(med ${SPS[$first_s]})
+  prev_n=""; prev_r=""; sizes=""
   for s in $SCALE; do
     K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
     R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
-    o=$WORK/scale_$s.txt
-    pin_to 0 # one CPU for the whole sweep: its ratios compare sequential runs
-    chute_run "$o" "$CELL" "$SCALE_STEPS" --replicate-x "$K" --repeat "$R" "${SCENE[@]}" \
-      geometry.length=$((20 * K)) geometry.width=$SCALE_W run.threads=1
-    ps=$(val particle_steps_per_s "$o"); r=$(rss_kb "$o.time")
-    [ -z "$first" ] && first=$ps
+    ps=$(med ${SPS[$s]}); r=${SRSS[$s]}
     last=$ps; sizes="$sizes $n"
-    lcol="- | - | -"
-    if [ "$SCALE_LAMMPS" = 1 ]; then
-      lammps_run 1 "$WORK/scale_lmp_$s.txt" "$CELL" "$SCALE_STEPS" "$SCALE_STEPS" "$K" "$SCALE_W"
-      lr=$(rss_kb "$WORK/scale_lmp_$s.txt.time")
-      lcol="$(fmt "$(lmp_pss "$WORK/scale_lmp_$s.txt")") | $((lr / 1024)) MiB | $((lr * 1024 / n))"
-    fi
-    PINCMD=""
-    say "| $s | $K | $n | $R | $(fmt "$ps") | $(fmt "$(calc "$ps / $first")") | $((r / 1024)) MiB | $((r * 1024 / n)) | $lcol |"
+    # shellcheck disable=SC2086 # the rates are words
+    rel=$($PY -c 'import sys,statistics as st; a=list(map(float,sys.argv[1].split())); b=list(map(float,sys.argv[2].split())); q=[x/y for x,y in zip(a,b)]; print("%.3g [%s]" % (st.median(q), " ".join("%.3g" % x for x in q)))' "${SPS[$s]}" "${SPS[$first_s]}")
+    say "| $s | $K | $n | $R | $(fmt "$ps") | $rel | $((r / 1024)) MiB | $((r * 1024 / n)) | ${SLCOL[$s]} |"
     [ -n "$prev_n" ] && marg="$(calc "round(1024 * ($r - $prev_r) / ($n - $prev_n))")"
     prev_n=$n; prev_r=$r
   done
