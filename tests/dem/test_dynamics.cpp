@@ -16,6 +16,18 @@ namespace {
 dem::Simulation make(const dem::Scene& s, dem::Particles p) {
   return dem::Simulation(s, dem::derive_contacts(s), std::move(p));
 }
+bool same_bits(const dem::Vec3& u, const dem::Vec3& v) {
+  return u.x == v.x && u.y == v.y && u.z == v.z;
+}
+/// How many grains differ between two runs in any bit of x, v, w or the periodic image.
+std::size_t grains_differing(const dem::Simulation& a, const dem::Simulation& b) {
+  const auto &pa = a.particles(), &pb = b.particles();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    differ += !same_bits(pa.x[i], pb.x[i]) || !same_bits(pa.v[i], pb.v[i]) ||
+              !same_bits(pa.w[i], pb.w[i]) || pa.img_x[i] != pb.img_x[i];
+  return differ;
+}
 double total_energy(const dem::Simulation& sim, double elastic) {
   return sim.kinetic_translational() + sim.kinetic_rotational() + sim.potential_gravity() + elastic;
 }
@@ -191,15 +203,7 @@ TEST_CASE("the near list scans fewer entries and gives the whole list's bits", "
     CHECK(a.near_list_builds() > a.neighbour_list().rebuild_count); // refreshed between rebuilds
     CHECK(a.near_list_builds() < steps / 4);                        // and scanned meanwhile
     CHECK(a.neighbour_list().rebuild_count == b.neighbour_list().rebuild_count);
-    const auto same = [](const dem::Vec3& u, const dem::Vec3& v) {
-      return u.x == v.x && u.y == v.y && u.z == v.z;
-    };
-    const auto &pa = a.particles(), &pb = b.particles();
-    std::size_t differ = 0;
-    for (std::size_t i = 0; i < pa.size(); ++i)
-      differ += !same(pa.x[i], pb.x[i]) || !same(pa.v[i], pb.v[i]) || !same(pa.w[i], pb.w[i]) ||
-                pa.img_x[i] != pb.img_x[i];
-    CHECK(differ == 0);
+    CHECK(grains_differing(a, b) == 0);
   }
 }
 
@@ -243,18 +247,12 @@ TEST_CASE("a step that opens the next gives whole steps' bits", "[dem][dynamics]
     CHECK(whole.neighbour_list().rebuild_count > 3);
     CHECK(open.neighbour_list().rebuild_count == whole.neighbour_list().rebuild_count);
     CHECK(open.near_list_builds() == whole.near_list_builds());
-    const auto same = [](const dem::Vec3& u, const dem::Vec3& v) {
-      return u.x == v.x && u.y == v.y && u.z == v.z;
-    };
-    const auto &pa = whole.particles(), &pb = open.particles();
-    std::size_t differ = 0;
-    for (std::size_t i = 0; i < pa.size(); ++i)
-      differ += !same(pa.x[i], pb.x[i]) || !same(pa.v[i], pb.v[i]) || !same(pa.w[i], pb.w[i]) ||
-                pa.img_x[i] != pb.img_x[i];
+    CHECK(grains_differing(whole, open) == 0);
     const auto &ha = whole.neighbour_list().history, &hb = open.neighbour_list().history;
     REQUIRE(ha.size() == hb.size());
-    for (std::size_t e = 0; e < ha.size(); ++e) differ += !same(ha[e], hb[e]);
-    CHECK(differ == 0);
+    std::size_t springs_differing = 0;
+    for (std::size_t e = 0; e < ha.size(); ++e) springs_differing += !same_bits(ha[e], hb[e]);
+    CHECK(springs_differing == 0);
   }
 }
 
