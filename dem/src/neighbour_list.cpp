@@ -228,15 +228,20 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
   bool ky_overflow = false;
 #pragma omp parallel num_threads(threads) if (threads > 1) reduction(|| : ky_overflow)
   {
+    // Fewer threads than asked for (a thread limit): each takes every got-th part, so every
+    // part is made whatever OpenMP gives.
     const int tid = threads > 1 ? omp_get_thread_num() : 0;
-    const std::size_t i0 = n * tid / threads, i1 = n * (tid + 1) / threads;
-    std::vector<PairEntry>& out = parts[tid];
-    out.reserve((entries.size() + n) / threads + 16);
+    const int got = threads > 1 ? omp_get_num_threads() : 1;
     std::vector<PairEntry> mine;
-    for (std::size_t i = i0; i < i1; ++i) {
-      partners_of(i, mine, ky_overflow);
-      new_offsets[i + 1] = static_cast<std::uint32_t>(mine.size());
-      out.insert(out.end(), mine.begin(), mine.end());
+    for (int k = tid; k < threads; k += got) {
+      const std::size_t i0 = n * k / threads, i1 = n * (k + 1) / threads;
+      std::vector<PairEntry>& out = parts[k];
+      out.reserve((entries.size() + n) / threads + 16);
+      for (std::size_t i = i0; i < i1; ++i) {
+        partners_of(i, mine, ky_overflow);
+        new_offsets[i + 1] = static_cast<std::uint32_t>(mine.size());
+        out.insert(out.end(), mine.begin(), mine.end());
+      }
     }
   }
   if (ky_overflow) // two neighbours 32768 y periods apart in unwrapped coordinates

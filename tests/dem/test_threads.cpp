@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <omp.h>
+#include <optional>
 
 #include "force_loop.hpp" // dem/src: ThreadWork, the engine's private sharing of the grains
 #include "test_helpers.hpp"
@@ -121,6 +123,34 @@ TEST_CASE("every thread count gives the serial run bit for bit", "[dem][threads]
   CHECK(worst_difference(serial, two) == 0.0);
   CHECK(worst_difference(serial, three) == 0.0);
   CHECK(worst_difference(serial, five) == 0.0);
+}
+
+TEST_CASE("fewer OpenMP threads than run.threads give the serial run bit for bit",
+          "[dem][threads][determinism]") {
+  // A thread limit (OMP_THREAD_LIMIT), or a run started inside another parallel region, gives
+  // each of the engine's regions fewer threads than its ranges: the threads there must take
+  // the missing ranges. Inside an outer region with nesting off, every inner region has one
+  // thread. The list rebuild once made only the first thread's part, and lost the rest of the
+  // list (V_L 0.132 instead of 0.103 on the bench scene after 3000 steps).
+  auto serial = make(chute_scene(1));
+  const int steps = 1500;
+  serial.run(steps);
+  for (const int threads : {2, 3}) {
+    INFO(threads << " ranges on one thread");
+    std::optional<dem::Simulation> limited;
+    omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+    {
+      const auto s = chute_scene(threads);
+      limited.emplace(s, dem::derive_contacts(s), dem::make_initial_packing(s));
+      limited->run(steps); // nothing may throw out of the region: the checks come after it
+    }
+    REQUIRE(limited->threads() == threads);
+    REQUIRE(limited->neighbour_list().rebuild_count == serial.neighbour_list().rebuild_count);
+    CHECK(limited->neighbour_list().entries.size() == serial.neighbour_list().entries.size());
+    CHECK(worst_difference(serial, *limited) == 0.0);
+  }
 }
 
 TEST_CASE("threads measure the same wall forces and contacts as one thread", "[dem][threads]") {
