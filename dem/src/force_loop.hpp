@@ -7,11 +7,13 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "chute/dem/contact/contact_law.hpp"
@@ -62,12 +64,12 @@ struct ContactBatch {
 /// which the hardware prefetcher follows (at 1e5 grains this runs 1.26x as fast as the mirror
 /// order, pairs listed by their lower grain and blocks run from the last down). Threads take
 /// contiguous ranges of blocks and do the same within their range; a reaction onto a grain below
-/// the range is kept in the thread's list, in the order made, and after one barrier each thread
-/// adds, for its grains, the reactions kept by the threads above it, which in the fixed order come
-/// last. So every thread count, and every cut of the ranges, gives the serial run's bits. The cut
-/// is therefore free to follow the measured speed of each thread (a vCPU of a shared machine may
-/// run 30 % slower for a while): rebalance() moves it after every evaluation, and no result depends
-/// on it.
+/// the range is kept in the thread's list, in the order made, and once the ranges above have
+/// finished their blocks (blocks_done) each thread adds, for its grains, the reactions kept by
+/// them, which in the fixed order come last. So every thread count, and every cut of the ranges,
+/// gives the serial run's bits. The cut is therefore free to follow the measured speed of each
+/// thread (a vCPU of a shared machine may run 30 % slower for a while): rebalance() moves it after
+/// every evaluation, and no result depends on it.
 struct ThreadWork {
   int threads = 1;
   std::vector<std::size_t> blocks; ///< block bounds: block b is grains [blocks[b], blocks[b+1])
@@ -89,6 +91,12 @@ struct ThreadWork {
   std::vector<std::vector<Reaction>> kept; ///< per thread, this evaluation's
   std::vector<ContactBatch> pairs, walls;  ///< lane buffers, per thread
   std::vector<DriftBounds> opened;         ///< per range: the bounds of the drift it opened
+  /// Per range: the evaluation (`epoch`) whose blocks it has finished. Range k's grains are
+  /// written (kept reactions) and read (as partners) only by the ranges above it, so its gather
+  /// and kick wait for those alone instead of a barrier of all threads: the top range never
+  /// waits (1.007-1.011x on 2 threads at W = 68, session 11).
+  std::vector<std::atomic<std::uint64_t>> blocks_done;
+  std::uint64_t epoch = 0;
   /// Which list entries, and which walls of each grain (bit w), were touching when the forces
   /// of this state were last evaluated: a history is non-zero only there, so only contacts
   /// that just ended need their spring reset (a few stores, not one per entry apart).
@@ -214,6 +222,10 @@ struct ThreadWork {
     pairs.resize(threads);
     walls.resize(threads);
     opened.assign(threads, DriftBounds{});
+    if (blocks_done.size() != std::size_t(threads))
+      blocks_done = std::vector<std::atomic<std::uint64_t>>(threads);
+    for (auto& d : blocks_done) d.store(0, std::memory_order_relaxed);
+    epoch = 0;
     for (auto& b : pairs) b.reserve(cap);
     for (auto& b : walls) b.reserve(3 * kBlockGrains);
     if (speed.size() != std::size_t(threads)) speed.assign(threads, 1.0); // kept across rebuilds
@@ -262,6 +274,13 @@ struct ThreadWork {
       for (std::size_t i = first_grain(k), end = end_grain(k); i < end; ++i) f(i);
   }
 };
+
+/// A spin-wait's pause (x86 `pause`: cheaper for the core and its memory pipeline).
+inline void cpu_relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 
 // The passes stay separate functions (called once per block, so the calls cost nothing) so a
 // profiler shows each by name.
@@ -416,6 +435,7 @@ private:
                                : nullptr;
     const bool make_near = use_near && full && x0;
     double spread = 0; // largest |x - x0|_1 of a grain: the rounding of near_at (near_eps)
+    const std::uint64_t epoch = ++work.epoch;
 #pragma omp parallel num_threads(nt) if (nt > 1) reduction(max : spread)
     {
       // Fewer threads than asked for (a thread limit): the first takes the missing ranges.
@@ -428,21 +448,32 @@ private:
         for (std::size_t b = b0; b < b1; ++b)
           block<Measure>(ctx, b, tid, lo, full, make_near ? x0 : nullptr, spread, work.kept[k],
                          partial, records);
-        if (nt > 1) work.seconds[k] = omp_get_wtime() - t0;
+        if (nt > 1) {
+          work.seconds[k] = omp_get_wtime() - t0;
+          work.blocks_done[k].store(epoch, std::memory_order_release);
+        }
       }
-      if (nt > 1) {
-#pragma omp barrier
-        for (int k = tid; k < nt; k += got)
-          gather_reactions(ctx, k, work.blocks[work.cut[k]], work.blocks[work.cut[k + 1]]);
-      }
-      if (ctx.kick) // each range's forces are complete now (with threads: after the gather)
-        for (int k = tid; k < nt; k += got) {
+      // Range k's forces are complete once the ranges above it have finished their blocks and
+      // its reactions are gathered; its kick (and the next step's opening) follows at once. A
+      // thread's own later ranges are done by now, so it never waits on itself.
+      for (int k = tid; k < nt; k += got) {
+        if (nt > 1) {
+          for (int q = k + 1; q < nt; ++q)
+            for (unsigned spins = 0; work.blocks_done[q].load(std::memory_order_acquire) != epoch;)
+              if (++spins % 4096 == 0)
+                std::this_thread::yield(); // more threads than CPUs: let the others run
+              else
+                cpu_relax();
+          gather_reactions(ctx, k, work.first_grain(k), work.end_grain(k));
+        }
+        if (ctx.kick) {
           if (ctx.open_next)
             work.opened[k] = kick_and_open(ctx, work.first_grain(k), work.end_grain(k), x0,
                                            (full ? make_near : work.near_valid) ? &work : nullptr);
           else
             kick(ctx, work.first_grain(k), work.end_grain(k));
         }
+      }
     }
     if (full) {
       work.near_valid = make_near;
