@@ -348,11 +348,14 @@ if [ -n "$SCALE" ]; then
   say ""
   say "| target N | K | N | R | chute particle-steps/s | vs smallest | chute peak RSS | B/grain | LAMMPS particle-steps/s | LAMMPS peak RSS | B/grain |"
   say "|---|---|---|---|---|---|---|---|---|---|---|"
-  declare -A SPS SRSS SLCOL
+  declare -A SPS SRSS SLCOL SK SR
+  for s in $SCALE; do
+    SK[$s]=$(calc "max(1, round($s / $N0))")
+    SR[$s]=$(calc "max(1, min(20, round(1e7 / (${SK[$s]} * $N0 * $SCALE_STEPS))))")
+  done
   for round in $(seq "$SCALE_ROUNDS"); do
     for s in $SCALE; do
-      K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
-      R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
+      K=${SK[$s]}; n=$((K * N0)); R=${SR[$s]}
       o=$WORK/scale_${s}_$round.txt
       pin_to 0 # one CPU for the whole sweep: its ratios compare sequential runs
       chute_run "$o" "$CELL" "$SCALE_STEPS" --replicate-x "$K" --repeat "$R" "${SCENE[@]}" \
@@ -374,8 +377,7 @@ if [ -n "$SCALE" ]; then
   first=$(med ${SPS[$first_s]})
   prev_n=""; prev_r=""; sizes=""
   for s in $SCALE; do
-    K=$(calc "max(1, round($s / $N0))"); n=$((K * N0))
-    R=$(calc "max(1, min(20, round(1e7 / ($n * $SCALE_STEPS))))")
+    K=${SK[$s]}; n=$((K * N0)); R=${SR[$s]}
     ps=$(med ${SPS[$s]}); r=${SRSS[$s]}
     last=$ps; sizes="$sizes $n"
     # shellcheck disable=SC2086 # the rates are words

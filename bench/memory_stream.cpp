@@ -102,11 +102,11 @@ double step(State<I>& s, double dt) {
   return sink;
 }
 
-/// Best of 5 runs of ~2e7 grain-steps, in ns per grain-step.
+/// Best of 5 runs of ~2e7 grain-steps, in ns per grain-step; `bytes`: the state per grain.
 template <bool I>
-double time_model(std::size_t n, double& bytes) {
+double time_model(std::size_t n, double* bytes = nullptr) {
   State<I> s(n);
-  bytes = s.bytes_per_grain();
+  if (bytes) *bytes = s.bytes_per_grain();
   const std::size_t steps = std::max<std::size_t>(3, std::size_t(2e7 / double(n)));
   double best = 1e30, sink = 0;
   for (int rep = 0; rep < 5; ++rep) {
@@ -131,8 +131,8 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|\n");
   double first = 0, first_i = 0;
   for (const std::size_t n : sizes) {
-    double bytes = 0, bytes_i = 0;
-    const double t = time_model<false>(n, bytes), ti = time_model<true>(n, bytes_i);
+    double bytes = 0; // the same in both layouts
+    const double t = time_model<false>(n, &bytes), ti = time_model<true>(n);
     if (first == 0) first = t, first_i = ti;
     std::printf("| %zu | %.0f | %.2f | %.2f | %.2f | %.2f |\n", n, bytes, t, first / t, ti,
                 first_i / ti);

@@ -434,6 +434,8 @@ private:
                                ? ctx.state.list.x_at_rebuild.data()
                                : nullptr;
     const bool make_near = use_near && full && x0;
+    // Whether the next evaluation holds a near list (the open drift gathers its bounds too).
+    const bool near_next = full ? make_near : work.near_valid;
     double spread = 0; // largest |x - x0|_1 of a grain: the rounding of near_at (near_eps)
     const std::uint64_t epoch = ++work.epoch;
 #pragma omp parallel num_threads(nt) if (nt > 1) reduction(max : spread)
@@ -469,14 +471,14 @@ private:
         if (ctx.kick) {
           if (ctx.open_next)
             work.opened[k] = kick_and_open(ctx, work.first_grain(k), work.end_grain(k), x0,
-                                           (full ? make_near : work.near_valid) ? &work : nullptr);
+                                           near_next ? &work : nullptr);
           else
             kick(ctx, work.first_grain(k), work.end_grain(k));
         }
       }
     }
+    work.near_valid = near_next;
     if (full) {
-      work.near_valid = make_near;
       work.near_made += make_near;
       // A float holds x - x0 to 2^-24 relative in each component: 2^-23 of the 1-norm bounds
       // the error's length (the margin covers the subtraction's rounding).
@@ -510,7 +512,7 @@ private:
   static DriftBounds kick_and_open(ForceLoopContext& ctx, std::size_t i0, std::size_t i1,
                                    const Vec3* x0, const ThreadWork* near) noexcept {
     const HalfKick k = *ctx.kick;
-    const Drift d{ctx.dt, x0, x0 ? near : nullptr};
+    const Drift d{ctx.dt, x0, near};
     Particles& p = ctx.state.particles;
     DriftBounds b;
     for (std::size_t i = i0; i < i1; ++i) {

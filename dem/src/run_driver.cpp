@@ -861,15 +861,17 @@ RunOutcome Driver::run() {
     // When nothing below looks at the grains after step k, the step leaves step k + 1 open
     // (Simulation::step): one pass over the grains fewer, the same bits. A signal that comes
     // meanwhile stops the run one step later, at a whole step.
-    const bool watched =
-        measure_step || ctl_.after_step || k % kGrainCheckEvery == 0 || k == ds_.end_step ||
-        (n_snap_ && k % n_snap_ == 0) || (n_ckpt_ && k % n_ckpt_ == 0) || k % kClockEvery == 0 ||
-        g_signal != 0 ||
-        (ctl_.stop_after_time >= 0 && static_cast<double>(k) * sim_->dt() >= ctl_.stop_after_time);
+    const bool grain_check = k % kGrainCheckEvery == 0 || k == ds_.end_step;
+    const bool snapshot_step = n_snap_ && k % n_snap_ == 0;
+    const bool checkpoint_step = n_ckpt_ && k % n_ckpt_ == 0;
+    const bool clock_step = k % kClockEvery == 0;
+    const bool watched = measure_step || ctl_.after_step || grain_check || snapshot_step ||
+                         checkpoint_step || clock_step || g_signal != 0 ||
+                         (ctl_.stop_after_time >= 0 && sim_->time_at(k) >= ctl_.stop_after_time);
     sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr,
                !watched);
     if (ctl_.after_step) ctl_.after_step(*sim_, k);
-    if (k % kGrainCheckEvery == 0 || k == ds_.end_step) {
+    if (grain_check) {
       const Trip t = check_grains(*sim_);
       if (t.tripped) trip(t);
     }
@@ -877,7 +879,7 @@ RunOutcome Driver::run() {
       const Trip t = check_overlap(*sim_, tally);
       if (t.tripped) trip(t);
     }
-    if (series || sample || (n_snap_ && k % n_snap_ == 0)) {
+    if (series || sample || snapshot_step) {
       const auto o0 = std::chrono::steady_clock::now();
       if (series) {
         series_.push_back(measure(tally));
@@ -887,14 +889,14 @@ RunOutcome Driver::run() {
         diag_->sample(*sim_, tally, want_records ? &records : nullptr);
         ds_.vl_samples.push_back(sim_->mean_velocity_x());
       }
-      if (n_snap_ && k % n_snap_ == 0) pending_.push_back(snapshot());
+      if (snapshot_step) pending_.push_back(snapshot());
       output_seconds_ +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
     }
     const bool stop_now = (g_signal != 0 && !sim_->open()) ||
                           (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
-    bool checkpoint = n_ckpt_ && k % n_ckpt_ == 0 && k < ds_.end_step;
-    if (k % kClockEvery == 0 || stop_now) {
+    bool checkpoint = checkpoint_step && k < ds_.end_step;
+    if (clock_step || stop_now) {
       const auto now = std::chrono::steady_clock::now();
       if (s.checkpoint_wall_seconds > 0 &&
           std::chrono::duration<double>(now - last_commit_).count() >= s.checkpoint_wall_seconds)

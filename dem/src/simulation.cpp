@@ -137,7 +137,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records, boo
     opened_ = true;
   }
   ++state_.step;
-  state_.time = static_cast<double>(state_.step) * dt;
+  state_.time = time_at(state_.step);
 }
 
 void Simulation::run(std::uint64_t steps) {

@@ -135,6 +135,7 @@ TEST_CASE("fewer OpenMP threads than run.threads give the serial run bit for bit
   auto serial = make(chute_scene(1));
   const int steps = 1500;
   serial.run(steps);
+  const int levels = omp_get_max_active_levels();
   for (const int threads : {2, 3}) {
     INFO(threads << " ranges on one thread");
     std::optional<dem::Simulation> limited;
@@ -146,6 +147,7 @@ TEST_CASE("fewer OpenMP threads than run.threads give the serial run bit for bit
       limited.emplace(s, dem::derive_contacts(s), dem::make_initial_packing(s));
       limited->run(steps); // nothing may throw out of the region: the checks come after it
     }
+    omp_set_max_active_levels(levels);
     REQUIRE(limited->threads() == threads);
     REQUIRE(limited->neighbour_list().rebuild_count == serial.neighbour_list().rebuild_count);
     CHECK(limited->neighbour_list().entries.size() == serial.neighbour_list().entries.size());

@@ -85,6 +85,10 @@ public:
   void run(std::uint64_t steps);
 
   double time() const noexcept { return state_.time; }
+  /// The time after `step` steps (what time() reads then).
+  double time_at(std::uint64_t step) const noexcept {
+    return static_cast<double>(step) * contacts_.dt;
+  }
   double dt() const noexcept { return contacts_.dt; }
   std::uint64_t step_count() const noexcept { return state_.step; }
   /// The last step left the next one open (step(..., leave_open)): the grains are half a step
