@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "chute/common/error.hpp"
+#include "chute/common/malloc_policy.hpp"
 #include "chute/dem/lammps_data.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/dem/simulation.hpp"
@@ -174,6 +175,7 @@ void profile(const Simulation& sim, const Scene& scene, const DerivedContacts& c
 } // namespace
 
 int main(int argc, char** argv) try {
+  chute::fix_mmap_threshold(); // as chute itself: the peak memory the bench reports is chute's
   if (argc < 2) throw chute::InputError("usage: chute_bench coeffs|settle|run ...");
   const std::string mode = argv[1];
   if (mode != "coeffs" && mode != "settle" && mode != "run")

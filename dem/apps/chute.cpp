@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "chute/common/error.hpp"
+#include "chute/common/malloc_policy.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
 #include "cli_registry.hpp"
@@ -12,6 +13,7 @@
 int main(int argc, char** argv) {
   // GSL's default handler aborts the process; every GSL status is checked where it is returned.
   gsl_set_error_handler_off();
+  chute::fix_mmap_threshold();
   for (int i = 0; i < argc; ++i) chute::command_line() += (i ? " " : "") + std::string(argv[i]);
 
   CLI::App app{"chute: DEM, calibration and a reduced model of confined granular chute flows"};

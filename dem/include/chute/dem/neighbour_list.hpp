@@ -1,7 +1,8 @@
 #pragma once
 // Cell lists + Verlet lists with a skin, periodic in x (and in y when the scene says so), with
-// z unbounded: cells are found by sorting hashed cell keys, so memory scales with the number of
-// grains, never with the height of the highest one.
+// z unbounded: the cells are indexed by column (x, y), at most about four columns a grain, and
+// each column's grains are sorted by z cell, so memory scales with the number of grains, never
+// with the channel's area or the height of the highest grain.
 //
 // Each pair appears once (j < i: the higher grain lists it), with the periodic image of j it
 // interacts through. Contact history lives here, next to the list entries, keyed by (j, k)

@@ -1,0 +1,144 @@
+// The Verlet list against the brute-force one: every pair within r_i + r_j + skin, through
+// every periodic image, exactly once, and nothing else. The cells only decide which candidates
+// are tested, so the cases aim at the cells' edges: grains a little outside the box (pressed
+// into a wall or the base, across the seam), grains far above the bed (the open top: the z
+// cells are unbounded and clamped at +-2e9), per-grain sizes, the fewest cells a period may
+// have (3), and a wide sparse box, whose columns the list coarsens to bound its index.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+#include <set>
+#include <tuple>
+
+#include "chute/dem/neighbour_list.hpp"
+
+using namespace chute;
+
+namespace {
+
+using Entry = std::tuple<std::uint32_t, std::uint32_t, int, int>; // i, j, sx, sy
+
+std::set<Entry> brute_force(const dem::Particles& p, const dem::Periodicity& box, double skin) {
+  std::set<Entry> out;
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t j = 0; j < i; ++j)
+      for (int sx = -1; sx <= 1; ++sx)
+        for (int sy = box.periodic_y ? -1 : 0; sy <= (box.periodic_y ? 1 : 0); ++sy) {
+          const dem::Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
+          const double cut = p.r[i] + p.r[j] + skin;
+          if (norm2(p.x[i] - xj) < cut * cut) out.insert({i, j, sx, sy});
+        }
+  return out;
+}
+
+/// Rebuilds the list (which wraps the positions) and compares it with the brute-force list of
+/// the wrapped positions; also each entry's unwrapped image index and the order within a grain.
+void check(dem::Particles p, const dem::Periodicity& box, double skin, std::size_t min_pairs) {
+  dem::NeighbourList nl;
+  nl.rebuild(p, box, skin, true, 1);
+  const std::set<Entry> expected = brute_force(p, box, skin);
+  std::set<Entry> listed;
+  std::size_t duplicates = 0, bad_image = 0, unordered = 0;
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+      const dem::PairEntry& en = nl.entries[e];
+      duplicates += !listed.insert({i, en.j, en.sx, en.sy}).second;
+      bad_image += en.kx != en.sx - p.img_x[en.j] + p.img_x[i];
+      if (e > nl.offsets[i]) unordered += !dem::entry_less(nl.entries[e - 1], en);
+    }
+  CHECK(duplicates == 0);
+  CHECK(bad_image == 0);
+  CHECK(unordered == 0);
+  CHECK(expected.size() >= min_pairs); // the case has pairs to find
+  std::size_t missing = 0, extra = 0;
+  for (const Entry& q : expected) missing += !listed.count(q);
+  for (const Entry& q : listed) extra += !expected.count(q);
+  CHECK(missing == 0);
+  CHECK(extra == 0);
+  CHECK(nl.history.size() == nl.entries.size());
+  // Threads make the same list, entry for entry.
+  dem::Particles q = p;
+  dem::NeighbourList threaded;
+  threaded.rebuild(q, box, skin, true, 3);
+  CHECK(threaded.offsets == nl.offsets);
+  bool same = threaded.entries.size() == nl.entries.size();
+  for (std::size_t e = 0; same && e < nl.entries.size(); ++e)
+    same = !dem::entry_less(threaded.entries[e], nl.entries[e]) &&
+           !dem::entry_less(nl.entries[e], threaded.entries[e]) &&
+           threaded.entries[e].sx == nl.entries[e].sx && threaded.entries[e].sy == nl.entries[e].sy;
+  CHECK(same);
+}
+
+/// n grains at random in [0, L) x [0, W) x [0, top), radii in [r_lo, r_hi].
+dem::Particles random_bed(std::size_t n, double L, double W, double top, double r_lo, double r_hi,
+                          unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  dem::Particles p;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = r_lo + (r_hi - r_lo) * u(rng);
+    p.add(std::int64_t(k), {L * u(rng), W * u(rng), top * u(rng)}, r, 1.0);
+  }
+  return p;
+}
+
+/// Grains just outside the box and far above it, each with a partner within reach.
+void add_edge_grains(dem::Particles& p, double L, double W) {
+  std::int64_t id = std::int64_t(p.size());
+  const auto pair = [&](dem::Vec3 a, dem::Vec3 b) {
+    p.add(id++, a, 0.5, 1.0);
+    p.add(id++, b, 0.5, 1.0);
+  };
+  pair({0.5 * L, -0.02, 0.6}, {0.5 * L + 0.3, 0.9, 0.7});             // pressed into the wall y = 0
+  pair({0.3 * L, W + 0.02, 0.6}, {0.3 * L, W - 1.05, 0.5});           // ... and y = W
+  pair({0.7 * L, 0.5 * W, -0.04}, {0.7 * L + 1.1, 0.5 * W, 0.2});     // into the base
+  pair({-0.3, 0.4 * W, 1.5}, {L - 0.6, 0.4 * W + 0.2, 1.4});          // across the seam, both sides
+  pair({L + 0.25, 0.6 * W, 2.5}, {0.8, 0.6 * W, 2.3});                // beyond x = L
+  pair({0.2 * L, 0.2 * W, 57.3}, {0.2 * L + 0.4, 0.2 * W, 58.1});     // far above the bed
+  pair({0.6 * L, 0.7 * W, 3e9}, {0.6 * L + 0.5, 0.7 * W, 3e9 + 0.6}); // beyond the top z cell
+  pair({0.9 * L, 0.1 * W, 2.4e9}, {0.9 * L, 0.1 * W + 0.7, 2.4e9 + 0.9});
+}
+
+} // namespace
+
+TEST_CASE("the Verlet list is the brute-force list between side walls", "[dem][list]") {
+  const double L = 9.0, W = 10.0;
+  dem::Particles p = random_bed(700, L, W, 6.0, 0.5, 0.5, 3);
+  add_edge_grains(p, L, W);
+  check(p, {L, W, false}, 0.2, 2000);
+}
+
+TEST_CASE("the Verlet list is the brute-force list, periodic in y and with sizes per grain",
+          "[dem][list]") {
+  const double L = 8.5, W = 7.3;
+  dem::Particles p = random_bed(600, L, W, 5.0, 0.35, 0.7, 5);
+  add_edge_grains(p, L, W);
+  p.x[1].y = -0.15; // across the y seam: wrapped by the rebuild
+  p.x[2].y = W + 0.1;
+  check(p, {L, W, true}, 0.2, 1500);
+}
+
+TEST_CASE("the Verlet list is the brute-force list with three cells a period", "[dem][list]") {
+  // cell 2 r_max + skin = 1.2: L = 3.7 and W = 3.65 give 3 cells each, the fewest the scene
+  // allows; every neighbour cell is then also a neighbour through the other side.
+  const double L = 3.7, W = 3.65;
+  dem::Particles p = random_bed(150, L, W, 4.0, 0.5, 0.5, 7);
+  check(p, {L, W, true}, 0.2, 200);
+}
+
+TEST_CASE("the Verlet list is the brute-force list in a wide sparse box (coarsened columns)",
+          "[dem][list]") {
+  // 2500 x 2500 cells of 1.2 for 300 grains: the list widens its columns to bound the index
+  // by the grains; clusters in the corners meet across both seams.
+  const double L = 3000.0, W = 3000.0;
+  dem::Particles p = random_bed(200, L, W, 3.0, 0.5, 0.5, 11);
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  std::int64_t id = std::int64_t(p.size());
+  for (int k = 0; k < 100; ++k) {
+    const double cx = k % 2 ? 0.4 : L - 0.4, cy = k % 4 < 2 ? 0.3 : W - 0.3;
+    p.add(id++, {std::fmod(cx + u(rng) + L, L), std::fmod(cy + u(rng) + W, W), 1.5 + u(rng)}, 0.5,
+          1.0);
+  }
+  check(p, {L, W, true}, 0.2, 100);
+}
