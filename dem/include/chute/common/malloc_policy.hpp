@@ -1,9 +1,12 @@
 #pragma once
-// Large arrays from mmap, always. glibc raises its mmap threshold to the size of every mmapped
-// block it frees (up to 32 MB), so after the first freed per-grain array, arrays of a few MB
-// come from the heap, whose freed pages stay resident: at 1e6 grains a run with list rebuilds
-// peaked at 412-444 MB that way (which one depended on the order of a rebuild's temporary
-// arrays), 388 MB with the threshold fixed at its default. Called once by each main.
+// Where glibc takes large arrays from, fixed. By default it raises its mmap threshold to the
+// size of every mmapped block it frees (up to 32 MB), so which per-grain arrays come from the
+// heap, whose freed pages stay resident, depends on the order of earlier frees: at 1e6 grains a
+// run with list rebuilds peaked at 412 or 444 MB depending only on the order of a rebuild's
+// temporary arrays. Fixed at 1 MiB: larger arrays always from mmap (returned when freed; 388 MB
+// there), smaller ones from the heap, where they start at staggered offsets rather than all at
+// the same offset in a page (the bench scene, 10^4 grains: 1.015x faster than page-aligned, 1.025x
+// faster than with the threshold fixed at 128 KiB; session 12). Called once by each main.
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -12,7 +15,7 @@ namespace chute {
 
 inline void fix_mmap_threshold() noexcept {
 #if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 128 * 1024); // glibc's initial value; setting it stops the rise
+  mallopt(M_MMAP_THRESHOLD, 1 << 20); // setting it also stops glibc's rise
 #endif
 }
 
