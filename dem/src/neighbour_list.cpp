@@ -162,12 +162,10 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     iz = !(fz > -2e9) ? -2000000000 : fz < 2e9 ? static_cast<std::int32_t>(fz) : 2000000000;
   };
   // The grains by column (a counting sort), then each column by (z cell, number). Each grain's
-  // cell is found twice rather than held: 12 bytes a grain at most, when the old list is still
-  // held (sorting (key, grain) pairs of all grains at once raised the peak of a rebuild at 1e6
-  // grains by 31 MB).
+  // cell is found twice rather than held, so the temporaries stay at 12 bytes a grain while the
+  // old list is still held. Column c's grains are by_cell[column_start[c], column_start[c + 1]).
   const std::size_t columns = std::size_t(g.nx) * std::size_t(g.ny);
-  std::vector<std::uint32_t> column_start(columns + 1,
-                                          0); // column c: by_cell[start[c], start[c + 1])
+  std::vector<std::uint32_t> column_start(columns + 1, 0);
   std::vector<std::uint32_t> by_cell(n);
   std::vector<std::int32_t> cell_z(n); // the z cell of by_cell[a]
   {
