@@ -6,6 +6,7 @@
 // have (3), and a wide sparse box, whose columns the list coarsens to bound its index.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <set>
 #include <tuple>
@@ -61,12 +62,9 @@ void check(dem::Particles p, const dem::Periodicity& box, double skin, std::size
   dem::NeighbourList threaded;
   threaded.rebuild(q, box, skin, true, 3);
   CHECK(threaded.offsets == nl.offsets);
-  bool same = threaded.entries.size() == nl.entries.size();
-  for (std::size_t e = 0; same && e < nl.entries.size(); ++e)
-    same = !dem::entry_less(threaded.entries[e], nl.entries[e]) &&
-           !dem::entry_less(nl.entries[e], threaded.entries[e]) &&
-           threaded.entries[e].sx == nl.entries[e].sx && threaded.entries[e].sy == nl.entries[e].sy;
-  CHECK(same);
+  REQUIRE(threaded.entries.size() == nl.entries.size());
+  CHECK(std::memcmp(threaded.entries.data(), nl.entries.data(),
+                    nl.entries.size() * sizeof(dem::PairEntry)) == 0); // 12 bytes, no padding
 }
 
 /// n grains at random in [0, L) x [0, W) x [0, top), radii in [r_lo, r_hi].

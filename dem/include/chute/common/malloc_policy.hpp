@@ -5,8 +5,9 @@
 // run with list rebuilds peaked at 412 or 444 MB depending only on the order of a rebuild's
 // temporary arrays. Fixed at 1 MiB: larger arrays always from mmap (returned when freed; 388 MB
 // there), smaller ones from the heap, where they start at staggered offsets rather than all at
-// the same offset in a page (the bench scene, 10^4 grains: 1.015x faster than page-aligned, 1.025x
-// faster than with the threshold fixed at 128 KiB; session 12). Called once by each main.
+// the same offset in a page (the bench scene, 10^4 grains, pinned A/B against glibc's default:
+// 1.015-1.017x at 1 MiB, 0.990x at 128 KiB, which takes them all from mmap; session 12). Called
+// once by each main.
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
