@@ -92,3 +92,7 @@ if(CHUTE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# `cmake --install build --prefix DIR`: the executable alone (scenes and the default scene are
+# compiled in), so a long campaign runs from a copy that rebuilding the work tree never touches.
+install(TARGETS chute RUNTIME DESTINATION bin)

@@ -14,7 +14,10 @@ add_test(NAME "sweep: a failed run"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_failed.sh $<TARGET_FILE:chute>)
 add_test(NAME "sweep: killed and resumed"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_resume.sh $<TARGET_FILE:chute>)
+add_test(NAME "sweep: stiffen ladder"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_stiffen.sh $<TARGET_FILE:chute>)
 set_tests_properties("sweep: cli refuses a bad grid" "sweep: a failed run" "sweep: killed and resumed"
+                     "sweep: stiffen ladder"
                      PROPERTIES LABELS "sweep;cli" TIMEOUT 600)
 
 # The MPI test needs an MPI build and a launcher; CI installs OpenMPI (.ci/setup-deps.sh).

@@ -272,6 +272,10 @@ InputSet read_inputs(const std::vector<std::string>& paths, bool include_unstead
       in.skipped.push_back({s.path, "not steady (state = " + s.state + ")"});
       return;
     }
+    if (s.regime == "arrested") { // a bed at rest: static friction, no flow law to fit
+      in.skipped.push_back({s.path, "arrested (V_L = 0: the onset angle is data, the fits are not)"});
+      return;
+    }
     in.runs.push_back(std::move(s));
   };
   for (const auto& path : paths) {

@@ -23,6 +23,7 @@ Core find_core(const Grid& g, const std::vector<double>& ps) {
 
 std::string classify_regime(const RegimeInputs& in, const RegimeCriteria& k) {
   if (!in.steady) return "not steady";
+  if (std::abs(in.v_l) < k.arrest_velocity) return "arrested"; // false for NaN
   const Core& c = in.core;
   const bool supported = c.phi_max >= k.supported_phi_max && c.z >= k.supported_core_height &&
                          c.phi_base <= k.supported_base_ratio * c.phi_max;

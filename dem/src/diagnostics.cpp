@@ -263,9 +263,13 @@ void Diagnostics::finalize(const Simulation& sim, runfile::RunSummary& summary) 
     boundary_scalars(ctx, d.series, d.total, d.samples, d.blocks, sc);
   }
   if (summary.steady) {
-    if (d.order && d.cg) {
-      RegimeInputs in;
-      in.steady = true;
+    RegimeInputs in;
+    in.steady = true;
+    if (auto it = summary.scalars.find("V_L"); it != summary.scalars.end())
+      in.v_l = it->second.value;
+    if (classify_regime(in) == "arrested") {
+      summary.regime = "arrested";
+    } else if (d.order && d.cg) {
       in.core = core;
       in.max_vorticity = sc["max_vorticity"].value;
       in.roll_centre_distance = rolls.roll_centre_distance;

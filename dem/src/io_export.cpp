@@ -412,6 +412,14 @@ RegimeCheck classify_again(hid_t file) {
     c.note = "nothing to classify";
     return c;
   }
+  in.steady = true;
+  h5::read_attr(sg.id(), "V_L", in.v_l);
+  if (diag::classify_regime(in) == "arrested") {
+    c.after = "arrested";
+    c.reproduced = true;
+    c.note = c.after == c.before ? "same label" : "relabelled";
+    return c;
+  }
   const bool scalars = h5::read_attr(sg.id(), "max_vorticity", in.max_vorticity) &&
                        h5::read_attr(sg.id(), "layering_index", in.layering_index) &&
                        h5::read_attr(sg.id(), "width", in.width) &&

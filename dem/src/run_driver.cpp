@@ -34,6 +34,7 @@
 #include "chute/dem/diagnostics/diagnostics.hpp"
 #include "chute/dem/io/checkpoint.hpp"
 #include "chute/dem/io/h5.hpp"
+#include "chute/dem/run_continuation.hpp"
 #include "chute/dem/run_progress.hpp"
 #include "chute/dem/run_session.hpp"
 #include "chute/dem/run_steady.hpp"
@@ -121,6 +122,8 @@ struct DriverState {
   double wall_seconds = 0;        ///< stepping wall time, all sessions
   long long resumes = 0;
   std::string first_start, first_command, first_host;
+  /// One line per session that stepped this file: "start time, code version, host".
+  std::string sessions;
 };
 
 const char* const kObservables[] = {"V_L",
@@ -194,7 +197,8 @@ private:
   std::vector<SeriesRow> series_;
   std::vector<Snapshot> pending_;
   std::vector<std::pair<std::uint64_t, double>> committed_snaps_; // step, time in the file
-  bool have_file_ = false; // path_ holds a file this run wrote (or resumed)
+  bool have_file_ = false;                 // path_ holds a file this run wrote (or resumed)
+  std::optional<ContinuationSource> cont_; // initial.run_file: where the first state came from
   std::uint64_t n_series_ = 1, n_snap_ = 0, n_sample_ = 1, n_ckpt_ = 0;
   std::uint64_t cap_step_ = 0, avg_steps_ = 0;
   std::string session_start_;
@@ -236,7 +240,16 @@ void Driver::setup_fresh() {
     throw InputError("output file '" + path_ + "' exists; continue it with --resume " + path_ +
                      ", or replace it with --overwrite");
   contacts_ = derive_contacts(*scene_);
-  sim_ = std::make_unique<Simulation>(*scene_, contacts_, initial_particles(*scene_));
+  if (scene_->run_file.empty()) {
+    sim_ = std::make_unique<Simulation>(*scene_, contacts_, initial_particles(*scene_));
+  } else {
+    ContinuationSource src;
+    EngineState st = load_continuation(*scene_, contacts_.dt, src);
+    Particles grains = st.particles;
+    sim_ = std::make_unique<Simulation>(*scene_, contacts_, std::move(grains));
+    sim_->load_state(std::move(st));
+    cont_ = std::move(src);
+  }
   diag_ = std::make_unique<Diagnostics>(*scene_);
   schedule();
   const Scene& s = *scene_;
@@ -380,6 +393,12 @@ void Driver::setup_resume() {
   h5::read_attr(pv.id(), "start_time", ds_.first_start);
   h5::read_attr(pv.id(), "command_line", ds_.first_command);
   h5::read_attr(pv.id(), "host", ds_.first_host);
+  if (!h5::read_attr(pv.id(), "sessions", ds_.sessions)) { // files of chute before sessions
+    std::string v;
+    h5::read_attr(pv.id(), "code_version", v);
+    ds_.sessions = ds_.first_start + ", " + v + ", " + ds_.first_host + "\n";
+  }
+  cont_ = read_continuation(f.id());
   read_series(f.id());
   if (h5::exists(f.id(), "particles/all/position/step")) {
     auto st2 = h5::read<std::uint64_t>(f.id(), "particles/all/position/step");
@@ -463,6 +482,36 @@ void Driver::on_series(std::uint64_t k) {
   }
 }
 
+/// dV_L/dt fitted over the last `window` time units of the series, with the slope's ordinary
+/// least-squares standard error (the samples are correlated, so it is a lower bound).
+struct Trend {
+  double slope = kNaN, stderr_ = kNaN;
+};
+Trend velocity_trend(const std::vector<SeriesRow>& rows, double window) {
+  Trend tr;
+  if (rows.size() < 3) return tr;
+  const double t_end = rows.back().time;
+  double n = 0, st = 0, sv = 0;
+  for (const auto& r : rows)
+    if (r.time >= t_end - window) n += 1, st += r.time, sv += r.v_l;
+  if (n < 3) return tr;
+  const double tm = st / n, vm = sv / n;
+  double stt = 0, stv = 0;
+  for (const auto& r : rows)
+    if (r.time >= t_end - window)
+      stt += (r.time - tm) * (r.time - tm), stv += (r.time - tm) * (r.v_l - vm);
+  if (!(stt > 0)) return tr;
+  tr.slope = stv / stt;
+  double ss = 0;
+  for (const auto& r : rows)
+    if (r.time >= t_end - window) {
+      const double e = r.v_l - vm - tr.slope * (r.time - tm);
+      ss += e * e;
+    }
+  tr.stderr_ = std::sqrt(ss / (n - 2) / stt);
+  return tr;
+}
+
 runfile::RunSummary Driver::make_summary(const std::string& state, bool final) const {
   const Scene& s = *scene_;
   runfile::RunSummary r;
@@ -485,7 +534,12 @@ runfile::RunSummary Driver::make_summary(const std::string& state, bool final) c
     r.scalars["V_L"] = {sim_->mean_velocity_x(), kNaN};
   }
   if (final) diag_->finalize(*sim_, r);
-  if (!ds_.steady) r.regime = "not steady"; // the mark every downstream reader sees
+  if (!ds_.steady) {
+    r.regime = "not steady"; // the mark every downstream reader sees
+    // How far from steady: dV_L/dt over the detector's last window (least squares).
+    const Trend a = velocity_trend(series_, s.steady_window);
+    if (std::isfinite(a.slope)) r.scalars["final_acceleration"] = {a.slope, a.stderr_};
+  }
   return r;
 }
 
@@ -576,7 +630,9 @@ void Driver::write_static(hid_t f) const {
     h5::attr(g.id(), "last_start_time", session_start_);
     h5::attr(g.id(), "resumes", ds_.resumes);
     h5::attr(g.id(), "wall_seconds", ds_.wall_seconds);
+    h5::attr(g.id(), "sessions", ds_.sessions);
   }
+  if (cont_) write_continuation(f, *cont_);
 }
 
 void Driver::write_observables(hid_t f) const {
@@ -814,6 +870,7 @@ RunOutcome Driver::run() {
     setup_fresh();
   else
     setup_resume();
+  ds_.sessions += session_start_ + ", " + kGitVersion + ", " + host_name() + "\n";
   const Scene& s = *scene_;
   const double dt = contacts_.dt;
   const std::size_t N = sim_->particles().size();
@@ -875,7 +932,10 @@ RunOutcome Driver::run() {
       const Trip t = check_grains(*sim_);
       if (t.tripped) trip(t);
     }
-    if (measure_step) {
+    // A continuation's first steps still carry the source's overlaps (a tripped state).
+    const bool grace =
+        cont_ && k <= static_cast<std::uint64_t>(std::max(0LL, cont_->overlap_grace_steps));
+    if (measure_step && !grace) {
       const Trip t = check_overlap(*sim_, tally);
       if (t.tripped) trip(t);
     }

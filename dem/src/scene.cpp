@@ -87,6 +87,7 @@ const std::vector<KeySpec>& schema() {
       {"output.cg_width", Kind::Real, "0.1", 0, 100, true, false, {}, "Gaussian kernel width w [D]"},
       {"output.cg_cutoff", Kind::Real, "3.0", 0, 100, true, false, {}, "kernel cut-off in units of w"},
       {"initial.lammps_data", Kind::String, "", 0, 0, false, false, {}, "start from this LAMMPS data file (atom_style sphere)"},
+      {"initial.run_file", Kind::String, "", 0, 0, false, false, {}, "start from the checkpoint of this chute run file (grains, spins, contact springs): a continuation at another stiffness or angle; the clock starts at 0, /initial records the source"},
       {"initial.speed", Kind::Real, "0.5", 0, 1e4, false, false, {}, "rms speed of the random initial velocities [sqrt(gD)]"},
       {"limits.max_overlap", Kind::Real, "0.1", 0, 1, true, false, {}, "tripwire: largest overlap [D]"},
       {"limits.max_speed", Kind::Real, "500.0", 0, 1e9, true, false, {}, "tripwire: largest speed [sqrt(gD)]"},
@@ -370,7 +371,12 @@ Scene parse_scene(const std::string& text, const std::string& origin,
   s.cg_width = get_real(t, "output.cg_width");
   s.cg_cutoff = get_real(t, "output.cg_cutoff");
   s.lammps_data = t.at_path("initial.lammps_data").value_or<std::string>("");
+  s.run_file = t.at_path("initial.run_file").value_or<std::string>("");
   s.initial_speed = get_real(t, "initial.speed");
+  if (!s.run_file.empty() && !s.lammps_data.empty())
+    throw InputError(s.origin + ": initial.run_file = \"" + s.run_file +
+                     "\" and initial.lammps_data = \"" + s.lammps_data +
+                     "\" both name an initial state; give one");
   s.max_overlap = get_real(t, "limits.max_overlap");
   s.max_speed = get_real(t, "limits.max_speed");
 

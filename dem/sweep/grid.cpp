@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -150,9 +151,10 @@ Grid parse_grid(const std::string& text, const std::string& path, bool load_base
   }
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
-    if (key != "base" && key != "name" && key != "vary")
+    if (key != "base" && key != "name" && key != "vary" && key != "stiffen")
       throw InputError(label + ": unknown grid key '" + key +
-                       "'; allowed: base (a scene file or a [base] table), name, [vary]");
+                       "'; allowed: base (a scene file or a [base] table), name, [vary], "
+                       "[stiffen]");
   }
   const fs::path grid_dir =
       path.empty() ? fs::current_path() : fs::absolute(fs::path(path)).parent_path();
@@ -191,6 +193,32 @@ Grid parse_grid(const std::string& text, const std::string& path, bool load_base
   } else {
     g.base_text = dem::default_scene_text();
     g.base_origin = "<embedded default>";
+  }
+
+  // stiffen
+  if (const toml::node* sn = t.get("stiffen")) {
+    const toml::table* st = sn->as_table();
+    if (!st) throw InputError(label + ": stiffen must be a table [stiffen] with ladder = [...]");
+    for (const auto& [k, node] : *st)
+      if (k.str() != "ladder")
+        throw InputError(label + ": unknown key '" + std::string(k.str()) +
+                         "' in [stiffen]; allowed: ladder (increasing contact.stiffness values)");
+    const toml::array* a = st->get_as<toml::array>("ladder");
+    if (!a || a->empty())
+      throw InputError(label + ": [stiffen] needs ladder = [k_n, ...], a non-empty list of "
+                               "increasing contact.stiffness values");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      const std::optional<double> v = e.value<double>();
+      if (!v || !(*v > 0) || !(*v <= 1e10))
+        throw InputError(label + ": [stiffen] ladder value " + std::to_string(i + 1) + " = " +
+                         toml_of(e) + " must be a number in (0, 1e10] (contact.stiffness)");
+      if (!g.stiffen_ladder.empty() && !(*v > g.stiffen_ladder.back()))
+        throw InputError(label + ": [stiffen] ladder must increase; value " +
+                         std::to_string(i + 1) + " = " + toml_of(e) + " follows " +
+                         number_text(g.stiffen_ladder.back()));
+      g.stiffen_ladder.push_back(*v);
+    }
   }
 
   // vary
@@ -327,14 +355,20 @@ std::vector<ExpandedRun> expand(const Grid& g) {
       dem::Scene s = dem::parse_scene(g.base_text, g.base_origin, sets);
       // The run's scene lives in another directory: a relative LAMMPS data file is made absolute
       // (relative to the base scene's directory, where it was written).
-      if (!s.lammps_data.empty() && fs::path(s.lammps_data).is_relative()) {
-        toml::table tmp;
-        tmp.insert("v", (fs::path(g.base_dir) / s.lammps_data).lexically_normal().string());
-        std::ostringstream os;
-        os << tmp;
-        sets.push_back("initial.lammps_data=" + os.str().substr(os.str().find('=') + 1));
-        s = dem::parse_scene(g.base_text, g.base_origin, sets);
-      }
+      // So is a relative initial.run_file.
+      bool moved = false;
+      for (const auto& [key, value] :
+           {std::pair<std::string, std::string>{"initial.lammps_data", s.lammps_data},
+            {"initial.run_file", s.run_file}})
+        if (!value.empty() && fs::path(value).is_relative()) {
+          toml::table tmp;
+          tmp.insert("v", (fs::path(g.base_dir) / value).lexically_normal().string());
+          std::ostringstream os;
+          os << tmp;
+          sets.push_back(key + "=" + os.str().substr(os.str().find('=') + 1));
+          moved = true;
+        }
+      if (moved) s = dem::parse_scene(g.base_text, g.base_origin, sets);
       std::ostringstream os;
       os << "# chute sweep \"" << g.name << "\": run " << c.id << " (" << c.index + 1 << " of "
          << combos.size() << ") of grid " << grid_file << ", base " << g.base_origin << "\n";

@@ -42,6 +42,7 @@ void read_run(const fs::path& path, RunFileState& f, std::optional<runfile::RunS
     s = runfile::read_run_summary(path.string());
     f.readable = true;
     f.state = s->state;
+    fill_trip_facts(path, *s, f);
   } catch (const std::exception& e) {
     f.error = e.what();
   }

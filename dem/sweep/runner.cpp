@@ -36,6 +36,11 @@
 #include <mpi.h>
 #endif
 
+#ifndef TOML_ASSERT
+#define TOML_ASSERT(expr) static_cast<void>(0) // see dem/src/scene.cpp
+#endif
+#include <toml++/toml.h>
+
 #include "chute/common/error.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
@@ -465,7 +470,9 @@ public:
   SweepResult run();
 
 private:
-  Job make_job(std::size_t i) const;
+  Job make_job(std::size_t i);
+  /// What to do with run i now, from its files on disk (the ladder included).
+  Decision decide_run(std::size_t i, const RunFileState& f) const;
   void adopt_renumbered_runs();
   void started(const Job& job, int rank);
   void finished(const Result& r);
@@ -484,6 +491,7 @@ private:
   std::vector<RunView> views_;
   std::vector<Action> actions_;
   std::vector<std::string> reasons_;
+  std::vector<Decision> decisions_;
   std::deque<std::size_t> queue_;
   std::size_t to_do_ = 0, started_ = 0;
 };
@@ -583,6 +591,7 @@ bool Scheduler::prepare() {
   views_.resize(n);
   actions_.assign(n, Action::Skip);
   reasons_.assign(n, "");
+  decisions_.assign(n, Decision{});
   std::map<Action, std::size_t> counts;
   for (std::size_t i = 0; i < n; ++i) {
     const std::string& id = runs_[i].combination.id;
@@ -596,7 +605,8 @@ bool Scheduler::prepare() {
       reasons_[i] = "still running (another process holds " + paths_.run_lock(id).string() + ")";
       continue;
     }
-    const Decision d = decide(f, v.record, o_.retry_failed, changed[i]);
+    const Decision d = changed[i] ? decide(f, v.record, o_.retry_failed, true) : decide_run(i, f);
+    decisions_[i] = d;
     v.status = d.status;
     actions_[i] = d.action;
     reasons_[i] = d.reason;
@@ -673,17 +683,53 @@ void Scheduler::adopt_renumbered_runs() {
   }
 }
 
-Job Scheduler::make_job(std::size_t i) const {
+Decision Scheduler::decide_run(std::size_t i, const RunFileState& f) const {
+  const std::string& id = runs_[i].combination.id;
+  RunFileState last;
+  if (const int k = paths_.segments(id); k > 0 && !grid_.stiffen_ladder.empty()) {
+    std::optional<runfile::RunSummary> ignored;
+    detail::read_run(paths_.segment(id, k), last, ignored);
+  }
+  return decide(f, views_[i].record, o_.retry_failed, false, grid_.stiffen_ladder, last);
+}
+
+Job Scheduler::make_job(std::size_t i) {
   const std::string& id = runs_[i].combination.id;
   Job j;
   j.index = i;
   j.id = id;
   const std::string scene = fs::absolute(paths_.scene(id)).string();
   const std::string h5 = fs::absolute(paths_.run_file(id)).string();
-  if (actions_[i] == Action::Resume)
+  if (actions_[i] == Action::Resume) {
     j.spec.args = {"dem", "run", "--resume", h5};
-  else
+  } else if (actions_[i] == Action::Stiffen) {
+    // The tripped file becomes the next segment (kept: its series and provenance are part of
+    // the run's history), and the new run file starts from its state.
+    int k = paths_.segments(id);
+    if (!decisions_[i].from_segment) {
+      ++k;
+      std::error_code ec;
+      fs::rename(paths_.run_file(id), paths_.segment(id, k), ec);
+      if (ec)
+        throw RunError("cannot rename " + paths_.run_file(id).string() + " to " +
+                       paths_.segment(id, k).string() + ": " + ec.message());
+    }
+    toml::table quoted;
+    quoted.insert("v", fs::absolute(paths_.segment(id, k)).string());
+    std::ostringstream q;
+    q << quoted;
+    j.spec.args = {"dem",
+                   "run",
+                   scene,
+                   "-o",
+                   h5,
+                   "--set",
+                   "contact.stiffness=" + detail::number(decisions_[i].stiffness),
+                   "--set",
+                   "initial.run_file=" + q.str().substr(q.str().find('=') + 1)};
+  } else {
     j.spec.args = {"dem", "run", scene, "-o", h5};
+  }
   if (actions_[i] == Action::Overwrite) j.spec.args.push_back("--overwrite");
   if (o_.threads > 0)
     j.spec.args.insert(j.spec.args.end(), {"--threads", std::to_string(o_.threads)});
@@ -755,6 +801,17 @@ void Scheduler::finished(const Result& res) {
   write_record(paths_.record(id), r);
   v.record = r;
   log("finish " + id + where(res.rank) + " after " + seconds_text(res.wall) + ": " + what.str());
+  if (v.status == RunStatus::Failed && !g_stop) {
+    const Decision d = decide_run(res.index, f);
+    if (d.action == Action::Stiffen) {
+      decisions_[res.index] = d;
+      actions_[res.index] = d.action;
+      reasons_[res.index] = d.reason;
+      queue_.push_front(res.index);
+      ++to_do_;
+      log("note: " + id + " " + d.reason);
+    }
+  }
   write_index();
 }
 

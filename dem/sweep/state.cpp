@@ -19,7 +19,9 @@
 #include <toml++/toml.h>
 
 #include "chute/common/error.hpp"
+#include "chute/dem/io/h5.hpp"
 #include "chute/runfile/summary.hpp"
+#include "sweep_internal.hpp"
 
 namespace chute::sweep {
 namespace fs = std::filesystem;
@@ -45,6 +47,33 @@ const char* status_name(RunStatus s) noexcept {
   return "pending";
 }
 
+int SweepPaths::segments(const std::string& id) const {
+  int k = 0;
+  std::error_code ec;
+  while (fs::exists(segment(id, k + 1), ec)) ++k;
+  return k;
+}
+
+double next_stiffness(const std::vector<double>& ladder, double k) noexcept {
+  for (double v : ladder)
+    if (v > k) return v;
+  return std::nan("");
+}
+
+void detail::fill_trip_facts(const fs::path& path, const runfile::RunSummary& s, RunFileState& f) {
+  f.stiffness = s.stiffness;
+  if (s.state != "tripped") return;
+  try {
+    dem::h5::Quiet q;
+    dem::h5::Handle h = dem::h5::open_file(path.string(), false);
+    if (!dem::h5::exists(h.id(), "tripwire")) return;
+    dem::h5::Handle g = dem::h5::open_group(h.id(), "tripwire");
+    dem::h5::read_attr(g.id(), "reason", f.trip_reason);
+  } catch (const std::exception&) {
+    f.trip_reason.clear();
+  }
+}
+
 const char* action_name(Action a) noexcept {
   switch (a) {
   case Action::Skip:
@@ -55,11 +84,19 @@ const char* action_name(Action a) noexcept {
     return "resume";
   case Action::Overwrite:
     return "restart";
+  case Action::Stiffen:
+    return "stiffen";
   }
   return "start";
 }
 
 namespace {
+std::string detail_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
 std::optional<RunStatus> status_from(const std::string& s) {
   for (RunStatus r : {RunStatus::Pending, RunStatus::Running, RunStatus::Done, RunStatus::Failed,
                       RunStatus::Interrupted})
@@ -126,6 +163,7 @@ RunFileState probe_run_file(const fs::path& path) {
     const runfile::RunSummary s = runfile::read_run_summary(path.string());
     f.readable = true;
     f.state = s.state;
+    detail::fill_trip_facts(path, s, f);
   } catch (const std::exception& e) {
     f.error = e.what();
   }
@@ -144,11 +182,26 @@ RunStatus current_status(const RunFileState& file, const std::optional<RunRecord
 }
 
 Decision decide(const RunFileState& file, const std::optional<RunRecord>& record, bool retry_failed,
-                bool scene_changed) {
+                bool scene_changed, const std::vector<double>& ladder,
+                const RunFileState& last_segment) {
   const RunStatus now = current_status(file, record, false);
   if (scene_changed)
     return {file.exists ? Action::Overwrite : Action::Fresh, now,
             "its scene changed (--force): started again from scratch"};
+  // The overlap guard tripped: go on from the tripped state at the next k_n of the ladder.
+  const bool segment_only = !file.exists && last_segment.exists;
+  const RunFileState& tripped = segment_only ? last_segment : file;
+  if (tripped.readable && tripped.state == "tripped" && tripped.trip_reason == "overlap") {
+    const double k = next_stiffness(ladder, tripped.stiffness);
+    if (std::isfinite(k)) {
+      Decision d{Action::Stiffen, RunStatus::Interrupted,
+                 "tripped the overlap guard at k_n = " + detail_number(tripped.stiffness) +
+                     ": goes on from the tripped state at k_n = " + detail_number(k)};
+      d.stiffness = k;
+      d.from_segment = segment_only;
+      return d;
+    }
+  }
   switch (now) {
   case RunStatus::Done:
     return {Action::Skip, now, "finished"};

@@ -16,6 +16,9 @@ struct SweepMeta {
 SweepMeta read_meta(const std::filesystem::path& dir);
 
 std::string read_file(const std::filesystem::path& p);
+/// A tripped file's /tripwire reason and every file's stiffness, into `f`.
+void fill_trip_facts(const std::filesystem::path& path, const runfile::RunSummary& s,
+                     RunFileState& f);
 /// Probes a run file and reads its summary when it can.
 void read_run(const std::filesystem::path& path, RunFileState& f,
               std::optional<runfile::RunSummary>& s);

@@ -128,6 +128,14 @@ TEST_CASE("diag: regime rules", "[diag]") {
   CHECK(diag::classify_regime(in) == "C");
   in.skewness_std = 0.2;
   CHECK(diag::classify_regime(in) == "AC");
+  // A bed at rest is arrested whatever its maps show; a slow flow is not.
+  in.v_l = 9.9e-4;
+  CHECK(diag::classify_regime(in) == "arrested");
+  in.v_l = -9.9e-4;
+  CHECK(diag::classify_regime(in) == "arrested");
+  in.v_l = 1.0e-3;
+  CHECK(diag::classify_regime(in) == "AC");
+  in.v_l = 0.0;
   in.steady = false;
   CHECK(diag::classify_regime(in) == "not steady");
 }

@@ -443,11 +443,24 @@ TEST_CASE("an export classifies a steady run again and replaces only a label it 
           "[dem][run][export][regime]") {
   const fs::path dir = test::scratch("export_regime");
   const auto sets = test::settling_pile();
+  const fs::path pile = dir / "pile.h5";
+  REQUIRE(dem::run_scene(test::run_options(pile, sets), test::quiet_control()).state == "steady");
+  // The pile is at rest: arrested, by V_L alone, and so again on export.
+  REQUIRE(attribute<std::string>(pile, "summary", "regime") == "arrested");
+  const auto rp = dem::io::export_run(pile.string(), (dir / "pile_export.h5").string(), {});
+  CHECK(rp.regime.reproduced);
+  CHECK(rp.regime.after == "arrested");
+  // Given a flowing V_L, the same file is classified from its fields and order parameters.
   const fs::path run = dir / "run.h5";
-  REQUIRE(dem::run_scene(test::run_options(run, sets), test::quiet_control()).state == "steady");
-  const std::string label = attribute<std::string>(run, "summary", "regime");
+  fs::copy_file(pile, run);
+  set_summary_attr(run, "V_L", nullptr, 1.0);
+  const auto probe = dem::io::export_run(run.string(), (dir / "probe.h5").string(), {});
+  REQUIRE(probe.regime.reproduced);
+  const std::string label = probe.regime.after;
+  set_summary_attr(run, "regime", &label, 0);
   REQUIRE(label != "not steady");
   REQUIRE(label != "unclassified");
+  REQUIRE(label != "arrested");
 
   // Classified again from the stored fields and scalars: the run's own label, reproduced.
   const fs::path a = dir / "a.h5";

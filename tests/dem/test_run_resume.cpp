@@ -141,3 +141,23 @@ TEST_CASE("until_steady: not steady by the cap is averaged anyway and marked not
   CHECK(fb == 1);
   CHECK(samples == 8); // every output.sample_interval = 0.05 over 0.4
 }
+
+TEST_CASE("until_steady: a run not steady by the cap records its final acceleration",
+          "[dem][run][steady]") {
+  // Frictionless grains, base and walls: no force has an x component but gravity's, so V_L
+  // grows at exactly g sin(theta) whatever the grains do (contacts only exchange momentum).
+  const fs::path dir = test::scratch("final_acceleration");
+  auto sets = test::tiny_channel(1);
+  for (const char* s :
+       {"run.mode=\"until_steady\"", "run.steady_window=100", "run.average_window=0.4",
+        "run.max_duration=1.0", "grain.friction=0", "wall.friction=0", "geometry.angle_deg=27",
+        "output.series_interval=0.05"})
+    sets.push_back(s);
+  dem::run_scene(test::run_options(dir / "a.h5", sets), test::quiet_control());
+  const auto s = runfile::read_run_summary((dir / "a.h5").string());
+  CHECK(s.regime == "not steady");
+  REQUIRE(s.has("final_acceleration"));
+  CHECK_THAT(s.value("final_acceleration"),
+             Catch::Matchers::WithinRel(std::sin(27.0 * M_PI / 180.0), 1e-9));
+  CHECK(s.stderr_of("final_acceleration") < 1e-9);
+}

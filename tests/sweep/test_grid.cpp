@@ -189,3 +189,32 @@ TEST_CASE("grid: the example grid in scenes/sweeps is valid", "[sweep][grid]") {
   CHECK(runs.back().scene.mode == "until_steady");
   CHECK(runs.back().scene.width == 68.0);
 }
+
+TEST_CASE("grid: a [stiffen] ladder is an increasing list of stiffnesses", "[sweep][grid]") {
+  const std::string vary = "[vary]\n\"geometry.angle_deg\" = [20]\n";
+  const auto g =
+      sweep::parse_grid(kBase + "[stiffen]\nladder = [2e4, 5e4, 1e5]\n" + vary, "g.toml");
+  CHECK(g.stiffen_ladder == std::vector<double>{2e4, 5e4, 1e5});
+  CHECK(sweep::parse_grid(kBase + vary, "g.toml").stiffen_ladder.empty());
+  CHECK_THAT(message_of(kBase + "[stiffen]\nladder = [5e4, 2e4]\n" + vary),
+             Contains("ladder must increase; value 2 = 20000.0 follows 50000"));
+  CHECK_THAT(message_of(kBase + "[stiffen]\nladder = [2e4, \"x\"]\n" + vary),
+             Contains("ladder value 2 = 'x' must be a number in (0, 1e10]"));
+  CHECK_THAT(message_of(kBase + "[stiffen]\nladder = []\n" + vary), Contains("non-empty list"));
+  CHECK_THAT(message_of(kBase + "[stiffen]\nladdr = [2e4]\n" + vary),
+             Contains("unknown key 'laddr' in [stiffen]"));
+  CHECK_THAT(message_of("stiffen = 3\n" + kBase + vary), Contains("must be a table [stiffen]"));
+}
+
+TEST_CASE("grid: the campaign grids in scenes/campaign are valid", "[sweep][grid]") {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(CHUTE_SOURCE_DIR "/scenes/campaign")) {
+    if (e.path().extension() != ".toml") continue;
+    INFO(e.path());
+    const auto g = sweep::load_grid_file(e.path().string());
+    CHECK(sweep::expand(g).size() == g.size());
+    CHECK_FALSE(g.stiffen_ladder.empty());
+    ++n;
+  }
+  CHECK(n >= 1);
+}

@@ -5,6 +5,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
 
@@ -72,6 +73,42 @@ TEST_CASE("state: what a restarted sweep does with each run", "[sweep][state]") 
   // A run whose scene changed (--force) starts from scratch whatever its state.
   CHECK(sweep::decide(file("finished"), std::nullopt, false, true).action == Action::Overwrite);
   CHECK(sweep::decide(none, std::nullopt, false, true).action == Action::Fresh);
+}
+
+TEST_CASE("state: a [stiffen] ladder takes on a run that tripped the overlap guard",
+          "[sweep][state]") {
+  const std::vector<double> ladder = {2e4, 5e4, 1e5};
+  auto tripped = [](const std::string& reason, double k) {
+    sweep::RunFileState f = file("tripped");
+    f.trip_reason = reason;
+    f.stiffness = k;
+    return f;
+  };
+  const sweep::RunFileState none;
+  const auto failed = record(RunStatus::Failed, 1);
+  auto d = sweep::decide(tripped("overlap", 2e4), failed, false, false, ladder);
+  CHECK(d.action == Action::Stiffen);
+  CHECK(d.stiffness == 5e4);
+  CHECK_FALSE(d.from_segment);
+  CHECK_THAT(d.reason, Contains("k_n = 50000"));
+  // Between two rungs: the next one above.
+  CHECK(sweep::decide(tripped("overlap", 6e4), failed, false, false, ladder).stiffness == 1e5);
+  // At the top, another tripwire, or no ladder: failed as before.
+  CHECK(sweep::decide(tripped("overlap", 1e5), failed, false, false, ladder).action ==
+        Action::Skip);
+  CHECK(sweep::decide(tripped("speed", 2e4), failed, false, false, ladder).action == Action::Skip);
+  CHECK(sweep::decide(tripped("overlap", 2e4), failed, false).action == Action::Skip);
+  // No run file, but a tripped last segment: go on from the segment.
+  d = sweep::decide(none, failed, false, false, ladder, tripped("overlap", 5e4));
+  CHECK(d.action == Action::Stiffen);
+  CHECK(d.stiffness == 1e5);
+  CHECK(d.from_segment);
+  // A continuation that is running resumes; a finished one is done.
+  CHECK(sweep::decide(file("running"), std::nullopt, false, false, ladder, tripped("overlap", 2e4))
+            .action == Action::Resume);
+  CHECK(sweep::decide(file("steady"), std::nullopt, false, false, ladder, tripped("overlap", 2e4))
+            .action == Action::Skip);
+  CHECK(std::isnan(sweep::next_stiffness(ladder, 1e5)));
 }
 
 TEST_CASE("state: the status of a run after its child ended", "[sweep][state]") {

@@ -61,6 +61,7 @@ struct Scene {
   double cg_cutoff = 3.0;             ///< kernel cut-off in units of w
   // [initial]
   std::string lammps_data; ///< start from a LAMMPS data file (atom_style sphere)
+  std::string run_file;    ///< start from the checkpoint of a chute run file (a continuation)
   double initial_speed = 0.5;
   // [limits]
   double max_overlap = 0.1; ///< tripwire, fraction of D

@@ -37,6 +37,10 @@ struct Grid {
   std::vector<VaryAxis> axes;
   /// Keys set in the base and varied too (the vary values win; reported as a note).
   std::vector<std::string> overridden;
+  /// [stiffen] ladder: contact.stiffness values, increasing. A run that trips the overlap guard
+  /// goes on from its tripped state at the next value above its own k_n (initial.run_file);
+  /// empty: a tripped run fails.
+  std::vector<double> stiffen_ladder;
 
   std::size_t size() const noexcept; ///< number of combinations (1 when nothing is varied)
 };

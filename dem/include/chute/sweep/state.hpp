@@ -9,10 +9,12 @@
 //   DIR/runs/<id>.toml      the run's full scene      DIR/runs/<id>.h5    the run file
 //   DIR/runs/<id>.log       the child's output        DIR/runs/<id>.state the sweep's record
 //   DIR/runs/<id>.lock      held by the run's child process while it lives
+//   DIR/runs/<id>.seg<k>.h5 the run's k-th tripped segment, when a [stiffen] ladder took it on
 #include <filesystem>
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace chute::sweep {
 
@@ -28,6 +30,11 @@ struct SweepPaths {
   std::filesystem::path log(const std::string& id) const { return runs() / (id + ".log"); }
   std::filesystem::path record(const std::string& id) const { return runs() / (id + ".state"); }
   std::filesystem::path run_lock(const std::string& id) const { return runs() / (id + ".lock"); }
+  std::filesystem::path segment(const std::string& id, int k) const {
+    return runs() / (id + ".seg" + std::to_string(k) + ".h5");
+  }
+  /// The run's segments on disk, seg1, seg2, ... up to the first missing one.
+  int segments(const std::string& id) const;
 };
 
 /// `<grid stem>.sweep` next to the grid file.
@@ -53,9 +60,11 @@ void write_record(const std::filesystem::path& path, const RunRecord& r); // ato
 /// What the run file says.
 struct RunFileState {
   bool exists = false;
-  bool readable = false; ///< a chute run file whose summary could be read
-  std::string state;     ///< running | finished | steady | tripped ("" when unreadable)
-  std::string error;     ///< why it is unreadable
+  bool readable = false;   ///< a chute run file whose summary could be read
+  std::string state;       ///< running | finished | steady | tripped ("" when unreadable)
+  std::string error;       ///< why it is unreadable
+  std::string trip_reason; ///< /tripwire reason of a tripped file (overlap, speed, nan, ...)
+  double stiffness = std::numeric_limits<double>::quiet_NaN(); ///< its contact.stiffness
 };
 RunFileState probe_run_file(const std::filesystem::path& path);
 
@@ -64,6 +73,9 @@ enum class Action {
   Fresh,     ///< chute dem run <id>.toml -o <id>.h5
   Resume,    ///< chute dem run --resume <id>.h5
   Overwrite, ///< chute dem run <id>.toml -o <id>.h5 --overwrite (a failed run retried)
+  Stiffen,   ///< a run that tripped the overlap guard goes on at the next k_n of the ladder:
+             ///< <id>.h5 becomes <id>.seg<k>.h5, and chute dem run <id>.toml -o <id>.h5
+             ///< --set contact.stiffness=K --set initial.run_file=<id>.seg<k>.h5
 };
 const char* action_name(Action a) noexcept;
 
@@ -71,7 +83,11 @@ struct Decision {
   Action action = Action::Fresh;
   RunStatus status = RunStatus::Pending; ///< the run's status before this start
   std::string reason;
+  double stiffness = std::numeric_limits<double>::quiet_NaN(); ///< Stiffen: the new k_n
+  bool from_segment = false; ///< Stiffen: go on from the last segment (the run file is missing)
 };
+/// The [stiffen] ladder's next value above `k`, or NaN when there is none.
+double next_stiffness(const std::vector<double>& ladder, double k) noexcept;
 
 /// What to do with a run on (re)start:
 ///  - finished/steady run file: skip (done);
@@ -81,8 +97,11 @@ struct Decision {
 ///  - no run file: start (pending, or a run killed before its first write).
 /// `scene_changed` (with --force): the run's scene is not the one its file was made with, so it
 /// starts from scratch whatever its state.
+///  - with a [stiffen] ladder, a run file (or, when none, its last segment) that tripped the
+///    overlap guard below the ladder's top: stiffen, whatever `retry_failed` says.
 Decision decide(const RunFileState& file, const std::optional<RunRecord>& record, bool retry_failed,
-                bool scene_changed = false);
+                bool scene_changed = false, const std::vector<double>& ladder = {},
+                const RunFileState& last_segment = {});
 
 /// The status of a run as shown by `sweep status` and the index. `running_now`: its child holds
 /// the run lock.

@@ -3,6 +3,9 @@
 // the regimes from maps and figures; the thresholds below are OUR reading of it, documented so
 // the classification can be argued with (and changed in one place):
 //  1. not steady (run not steady)                         -> "not steady"
+//     arrested: steady with |V_L| < 1e-3 sqrt(gD) (below the flowing threshold the bed
+//     decelerates and stops; the steady-state detector's V_L floor is the same 1e-3)
+//                                                         -> "arrested"
 //  2. supported: a dense core above a dilute basal layer. On the grain-scale smoothed phi map:
 //     phi_max >= 0.3, the core (position of phi_max) at z* >= 2 D, and the basal layer under
 //     it (smoothed phi of the row centred nearest z = D/2 at y*) phi_base <= 0.5 phi_max.
@@ -18,6 +21,7 @@
 //       full-width roll pair whose centres sit near W/6 read as SR (our H = 4, 25 deg run).
 // Beyond that the layering index marks no transition: the paper notes it falls progressively
 // over U -> R- -> supported.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -33,6 +37,7 @@ struct RegimeCriteria {
   double roll_vorticity = 0.1;
   double side_roll_fraction = 1.0 / 6.0;
   double side_roll_layering = 0.25;
+  double arrest_velocity = 1e-3; ///< |V_L| below this [sqrt(gD)]: "arrested"
 };
 
 /// The dense core on the smoothed phi map.
@@ -50,6 +55,7 @@ struct RegimeInputs {
   double skewness_std = 0, skewness_mean = 0; ///< NaN when periodic in y
   double layering_index = 0;
   double width = 0;
+  double v_l = std::numeric_limits<double>::quiet_NaN(); ///< V_L; NaN: not known (not arrested)
 };
 
 std::string classify_regime(const RegimeInputs& in, const RegimeCriteria& c = {});

@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# The steady-state campaign (issue 22) over (H, theta) at W = 68, from an installed chute, with
+# its sweep directories outside the work tree. Safe to rerun: finished runs are skipped,
+# interrupted ones resumed from their checkpoints.
+#
+#   scenes/campaign/run_campaign.sh install      build -DCHUTE_NATIVE=ON from this work tree and
+#                                                 install it to STATE/install/<version>, the
+#                                                 binary the next start uses (running sweeps keep
+#                                                 theirs)
+#   scenes/campaign/run_campaign.sh run          run (or resume) the stages below, under nice
+#   scenes/campaign/run_campaign.sh status       chute sweep status of every grid
+#   scenes/campaign/run_campaign.sh export       export each finished run into data/dem/campaign
+#                                                 (chute dem export) and index them
+# SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
+#
+# Stages, in the order issue 22 asks for; grids of one stage run side by side, each sweep
+# with as many one-thread workers as the stage gives it (2 cores in all):
+#   1. H6 (the paper's main holdup)                 2 workers
+#   2. H4 and H12 (20, 30, 40 deg first)             1 + 1
+#   3. H6_seeds (two more seeds at 20, 27, 40 deg)   2
+#   4. H8 and H10                                    1 + 1
+# Environment: CHUTE_CAMPAIGN_STATE (default /var/lib/chute/campaign), NICE (default 10).
+set -euo pipefail
+here=$(cd "$(dirname "$(readlink -f "$0")")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+state=${CHUTE_CAMPAIGN_STATE:-/var/lib/chute/campaign}
+nice_level=${NICE:-10}
+chute="$state/current/bin/chute"
+stages=("H6:2" "H4:1 H12:1" "H6_seeds:2" "H8:1 H10:1")
+
+need_binary() {
+  [[ -x $chute ]] || { echo "run_campaign: no installed chute at $chute; run '$0 install' first" >&2; exit 2; }
+}
+
+cmd_install() {
+  local version build prefix
+  version=$(git -C "$repo" describe --always --dirty 2>/dev/null || echo unknown)
+  build="$state/build-native"
+  prefix="$state/install/$version"
+  mkdir -p "$state"
+  cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCHUTE_NATIVE=ON -DCHUTE_BUILD_TESTS=OFF >/dev/null
+  cmake --build "$build" -j"$(nproc)" --target chute
+  cmake --install "$build" --prefix "$prefix" >/dev/null
+  ln -sfn "$prefix" "$state/current.new" && mv -T "$state/current.new" "$state/current"
+  echo "run_campaign: installed $prefix/bin/chute ($("$prefix/bin/chute" --version 2>/dev/null | head -1))"
+}
+
+pids=()
+stop() {
+  echo "run_campaign: stopping (the runs checkpoint; rerun to resume)" >&2
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  exit 143
+}
+
+cmd_run() {
+  need_binary
+  trap stop TERM INT
+  local stage item grid workers rc
+  for stage in "${stages[@]}"; do
+    pids=()
+    for item in $stage; do
+      grid=${item%%:*}; workers=${item##*:}
+      echo "run_campaign: $(date -u +%FT%TZ) stage [$stage]: $grid with $workers worker(s)"
+      OMP_NUM_THREADS=1 nice -n "$nice_level" "$chute" sweep run "$here/$grid.toml" \
+        --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force \
+        >> "$state/$grid.log" 2>&1 &
+      pids+=($!)
+    done
+    for p in "${pids[@]}"; do
+      rc=0; wait "$p" || rc=$?
+      # 1: some run failed (kept in the sweep, listed in its log); go on with the campaign.
+      if (( rc >= 128 )); then exit "$rc"; fi
+    done
+  done
+  echo "run_campaign: $(date -u +%FT%TZ) every stage done"
+}
+
+cmd_status() {
+  need_binary
+  local g
+  for g in H6 H4 H12 H6_seeds H8 H10; do
+    [[ -d $state/$g.sweep ]] && "$chute" sweep status "$state/$g.sweep"
+  done
+}
+
+# Exported name: H<holdup>_theta<angle>[_seed<seed>].h5, from the run's own scene.
+cmd_export() {
+  need_binary
+  local out="$repo/data/dem/campaign" f name
+  mkdir -p "$out"
+  for f in "$state"/*.sweep/runs/r*.h5; do
+    [[ $f == *.seg*.h5 ]] && continue
+    name=$(/usr/bin/python3 - "$f" <<'PY'
+import sys, h5py
+f = h5py.File(sys.argv[1], "r")
+s = f["summary"].attrs
+state = s["state"].decode() if isinstance(s["state"], bytes) else s["state"]
+if state not in ("steady", "finished"):
+    sys.exit(0)
+sc = f["scene"].attrs
+seed = int(sc["seed"])
+print("H%g_theta%g%s" % (sc["holdup"], sc["angle_deg"], "" if seed == 1 else "_seed%d" % seed))
+PY
+)
+    [[ -n $name ]] || continue
+    if [[ ! -f $out/$name.h5 || $f -nt $out/$name.h5 ]]; then
+      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite >/dev/null
+      echo "run_campaign: exported $f -> data/dem/campaign/$name.h5"
+    fi
+  done
+  "$chute" sweep index "$out" -o "$out"
+}
+
+case "${1:-}" in
+  install) cmd_install ;;
+  run) cmd_run ;;
+  status) cmd_status ;;
+  export) cmd_export ;;
+  *) echo "usage: $0 install|run|status|export" >&2; exit 2 ;;
+esac
