@@ -119,7 +119,9 @@ struct DriverState {
   std::uint64_t end_step = 0;
   bool fallback_average = false;  ///< until_steady hit the cap without a steady state
   std::vector<double> vl_samples; ///< V_L at each diagnostic sample
-  double wall_seconds = 0;        ///< stepping wall time, all sessions
+  /// Times at which a steady state was latched and then refused, its average having drifted.
+  std::vector<double> rejected_steady;
+  double wall_seconds = 0; ///< stepping wall time, all sessions
   long long resumes = 0;
   std::string first_start, first_command, first_host;
   /// One line per session that stepped this file: "start time, code version, host".
@@ -175,6 +177,9 @@ private:
            (k - static_cast<std::uint64_t>(ds_.average_start)) % n_sample_ == 0;
   }
   void on_series(std::uint64_t k);
+  /// At the end of an until_steady average: refuse the steady state if the window drifted
+  /// (window_drifts) and go on looking for one. True when it was refused.
+  bool refuse_drifting_average(std::uint64_t k);
   runfile::RunSummary make_summary(const std::string& state, bool final) const;
   void commit(const std::string& state, bool final, const Trip* trip = nullptr);
   void write_static(hid_t f) const;
@@ -385,6 +390,8 @@ void Driver::setup_resume() {
   h5::read_attr(dg.id(), "resumes", ds_.resumes);
   ++ds_.resumes;
   ds_.vl_samples = h5::read<double>(dg.id(), "vl_samples");
+  if (h5::exists(dg.id(), "rejected_steady"))
+    ds_.rejected_steady = h5::read<double>(dg.id(), "rejected_steady");
   if (h5::exists(cg.id(), "diagnostics")) {
     h5::Handle dd = h5::open_group(cg.id(), "diagnostics");
     diag_->load(dd.id());
@@ -510,6 +517,25 @@ Trend velocity_trend(const std::vector<SeriesRow>& rows, double window) {
     }
   tr.stderr_ = std::sqrt(ss / (n - 2) / stt);
   return tr;
+}
+
+bool Driver::refuse_drifting_average(std::uint64_t k) {
+  const Scene& s = *scene_;
+  if (s.mode != "until_steady" || !ds_.steady || ds_.fallback_average || ds_.average_start < 0)
+    return false;
+  const double t0 = sim_->time_at(static_cast<std::uint64_t>(ds_.average_start));
+  std::vector<double> t, v;
+  for (const auto& r : series_)
+    if (r.time > t0) t.push_back(r.time), v.push_back(r.v_l);
+  if (!window_drifts(t, v, crit_)) return false;
+  ds_.rejected_steady.push_back(ds_.steady_since);
+  ds_.steady = false;
+  ds_.steady_since = kNaN;
+  ds_.average_start = -1;
+  ds_.vl_samples.clear();
+  diag_ = std::make_unique<Diagnostics>(s); // the window's samples are no steady average
+  ds_.end_step = std::max<std::uint64_t>(cap_step_, k + 1);
+  return true;
 }
 
 runfile::RunSummary Driver::make_summary(const std::string& state, bool final) const {
@@ -790,6 +816,7 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       h5::attr(dg.id(), "interrupted_by",
                out_.interrupted_by ? signal_name(out_.interrupted_by) : std::string());
       h5::write(dg.id(), "vl_samples", ds_.vl_samples);
+      h5::write(dg.id(), "rejected_steady", ds_.rejected_steady);
       h5::Handle dd = h5::create_group(cg.id(), "diagnostics");
       diag_->save(dd.id());
     }
@@ -827,6 +854,7 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       h5::attr(sg.id(), "average_end", ds_.average_start >= 0 ? double(ds_.end_step) * dt : kNaN);
       h5::attr(sg.id(), "average_samples", static_cast<long long>(ds_.vl_samples.size()));
       h5::attr(sg.id(), "fallback_average", ds_.fallback_average);
+      h5::attr(sg.id(), "steady_refused_at", ds_.rejected_steady);
       h5::attr(sg.id(), "mode", scene_->mode);
       h5::attr(sg.id(), "grains", static_cast<long long>(sim_->particles().size()));
     }
@@ -953,6 +981,9 @@ RunOutcome Driver::run() {
       output_seconds_ +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
     }
+    if (k == ds_.end_step && refuse_drifting_average(k) && !opt_.quiet)
+      std::cerr << "\nchute dem run: the average since t = " << ds_.rejected_steady.back()
+                << " drifted (V_L); the steady state is refused, the run goes on\n";
     const bool stop_now = (g_signal != 0 && !sim_->open()) ||
                           (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
     bool checkpoint = checkpoint_step && k < ds_.end_step;

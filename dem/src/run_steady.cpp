@@ -53,4 +53,14 @@ SteadyVerdict steady_test(const std::vector<double>& t, const std::vector<double
   return v;
 }
 
+bool window_drifts(const std::vector<double>& t, const std::vector<double>& v,
+                   const SteadyCriterion& c) {
+  const std::size_t n = std::min(t.size(), v.size());
+  if (n < std::max<std::size_t>(c.min_samples, 4)) return false;
+  SteadyCriterion whole = c;
+  whole.window = t[n - 1] - t[0];
+  const DriftResult d = drift_test(t, v, whole, 1e-3);
+  return d.samples > 0 && d.drift > c.tolerance * d.scale && d.drift > c.confidence * d.noise;
+}
+
 } // namespace chute::dem

@@ -13,20 +13,35 @@
 #                                                 (chute dem export) and index them
 # SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
 #
-# Stages, in the order issue 22 asks for; grids of one stage run side by side, each sweep
-# with as many one-thread workers as the stage gives it (2 cores in all):
-#   1. H6 (the paper's main holdup)                 2 workers
-#   2. H4 and H12 (20, 30, 40 deg first)             1 + 1
-#   3. H6_seeds (two more seeds at 20, 27, 40 deg)   2
-#   4. H8 and H10                                    1 + 1
+# Stages, in the order issue 22 asks for. A stage is lanes side by side (" | "), a lane a list
+# of grids run one after another (","), each grid as a sweep with one-thread workers (":N"
+# workers; 2 cores in all). A grid whose initial.run_file sources are not steady yet is passed
+# over (the next start takes it).
+#   1. H6, the paper's main holdup
+#   2. from H6's steady states: what accuracy costs at 27 deg | the softening checks at 20 and
+#      40 deg, the continuations to 27 and 40 deg
+#   3. H4 | H12 (20, 30, 40 deg first)
+#   4. H6_seeds (two more seeds at 20, 27, 40 deg)
+#   5. H8 | H10
 # Environment: CHUTE_CAMPAIGN_STATE (default /var/lib/chute/campaign), NICE (default 10).
 set -euo pipefail
-here=$(cd "$(dirname "$(readlink -f "$0")")" && pwd)
+here=${CHUTE_CAMPAIGN_GRIDS:-$(cd "$(dirname "$(readlink -f "$0")")" && pwd)}
 repo=$(cd "$here/../.." && pwd)
 state=${CHUTE_CAMPAIGN_STATE:-/var/lib/chute/campaign}
+# bash reads a script as it runs it: `run` goes on from a copy, so this file may be edited (or
+# the work tree laid anew) while a campaign runs.
+if [[ ${1:-} == run && -z ${CHUTE_CAMPAIGN_GRIDS:-} ]]; then
+  mkdir -p "$state"
+  cp "$here/run_campaign.sh" "$state/run_campaign.running.sh"
+  CHUTE_CAMPAIGN_GRIDS=$here exec bash "$state/run_campaign.running.sh" run
+fi
 nice_level=${NICE:-10}
 chute="$state/current/bin/chute"
-stages=("H6:2" "H4:1 H12:1" "H6_seeds:2" "H8:1 H10:1")
+stages=("H6:2"
+        "H6_cost_theta27:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
+        "H4:1 | H12:1"
+        "H6_seeds:2"
+        "H8:1 | H10:1")
 
 need_binary() {
   [[ -x $chute ]] || { echo "run_campaign: no installed chute at $chute; run '$0 install' first" >&2; exit 2; }
@@ -48,28 +63,54 @@ cmd_install() {
 pids=()
 stop() {
   echo "run_campaign: stopping (the runs checkpoint; rerun to resume)" >&2
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do pkill -TERM -P "$p" 2>/dev/null || true; kill -TERM "$p" 2>/dev/null || true; done
+  wait
   exit 143
+}
+
+# True when every initial.run_file the grid names (relative to the grid) is a steady run.
+sources_ready() {
+  local grid=$1 f
+  for f in $(grep -o 'state/[^"]*\.h5' "$here/$grid.toml" | sort -u); do
+    [[ -f $here/$f ]] || return 1
+    "$chute" dem info "$here/$f" --json 2>/dev/null | grep -q '"state": "steady"' || return 1
+  done
+}
+
+# One lane: its grids one after another. Exit status 143 when stopped.
+run_lane() {
+  local item grid workers rc
+  for item in ${1//,/ }; do
+    grid=${item%%:*}; workers=${item##*:}
+    if ! sources_ready "$grid"; then
+      echo "run_campaign: $(date -u +%FT%TZ) $grid: its sources are not steady yet, passed over"
+      continue
+    fi
+    echo "run_campaign: $(date -u +%FT%TZ) $grid with $workers worker(s)"
+    rc=0
+    OMP_NUM_THREADS=1 nice -n "$nice_level" "$chute" sweep run "$here/$grid.toml" \
+      --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force \
+      >> "$state/$grid.log" 2>&1 || rc=$?
+    # 1: some run failed (kept in the sweep, listed in its log); go on with the campaign.
+    if (( rc >= 128 )); then return "$rc"; fi
+  done
 }
 
 cmd_run() {
   need_binary
+  ln -sfn "$state" "$here/state"
   trap stop TERM INT
-  local stage item grid workers rc
+  local stage lane rc
   for stage in "${stages[@]}"; do
+    echo "run_campaign: $(date -u +%FT%TZ) stage [$stage]"
     pids=()
-    for item in $stage; do
-      grid=${item%%:*}; workers=${item##*:}
-      echo "run_campaign: $(date -u +%FT%TZ) stage [$stage]: $grid with $workers worker(s)"
-      OMP_NUM_THREADS=1 nice -n "$nice_level" "$chute" sweep run "$here/$grid.toml" \
-        --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force \
-        >> "$state/$grid.log" 2>&1 &
+    IFS='|' read -ra lanes <<< "$stage"
+    for lane in "${lanes[@]}"; do
+      run_lane "$(echo $lane)" &
       pids+=($!)
     done
     for p in "${pids[@]}"; do
       rc=0; wait "$p" || rc=$?
-      # 1: some run failed (kept in the sweep, listed in its log); go on with the campaign.
       if (( rc >= 128 )); then exit "$rc"; fi
     done
   done
@@ -79,7 +120,8 @@ cmd_run() {
 cmd_status() {
   need_binary
   local g
-  for g in H6 H4 H12 H6_seeds H8 H10; do
+  for g in H6 H6_cost_theta27 H6_soft_theta20 H6_soft_theta40 H6_cont_theta27 H6_cont_theta40 \
+           H4 H12 H6_seeds H8 H10; do
     [[ -d $state/$g.sweep ]] && "$chute" sweep status "$state/$g.sweep"
   done
 }

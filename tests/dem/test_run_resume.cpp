@@ -148,10 +148,9 @@ TEST_CASE("until_steady: a run not steady by the cap records its final accelerat
   // grows at exactly g sin(theta) whatever the grains do (contacts only exchange momentum).
   const fs::path dir = test::scratch("final_acceleration");
   auto sets = test::tiny_channel(1);
-  for (const char* s :
-       {"run.mode=\"until_steady\"", "run.steady_window=100", "run.average_window=0.4",
-        "run.max_duration=1.0", "grain.friction=0", "wall.friction=0", "geometry.angle_deg=27",
-        "output.series_interval=0.05"})
+  for (const char* s : {"run.mode=\"until_steady\"", "run.steady_window=100",
+                        "run.average_window=0.4", "run.max_duration=1.0", "grain.friction=0",
+                        "wall.friction=0", "geometry.angle_deg=27", "output.series_interval=0.05"})
     sets.push_back(s);
   dem::run_scene(test::run_options(dir / "a.h5", sets), test::quiet_control());
   const auto s = runfile::read_run_summary((dir / "a.h5").string());
@@ -160,4 +159,29 @@ TEST_CASE("until_steady: a run not steady by the cap records its final accelerat
   CHECK_THAT(s.value("final_acceleration"),
              Catch::Matchers::WithinRel(std::sin(27.0 * M_PI / 180.0), 1e-9));
   CHECK(s.stderr_of("final_acceleration") < 1e-9);
+}
+
+TEST_CASE("until_steady: a steady state whose average drifts is refused, and the run goes on",
+          "[dem][run][steady]") {
+  const fs::path dir = test::scratch("refused_steady");
+  auto sets = test::settling_pile();
+  sets.push_back("run.average_window=1.0"); // 20 series samples: the check needs 16
+  const auto first = dem::run_scene(test::run_options(dir / "a.h5", sets), test::quiet_control());
+  REQUIRE(first.state == "steady");
+  // The same run, pushed down the base from just after the latch on: V_L ramps through the
+  // averaging window, so its average is no steady one.
+  const double from = first.steady_since + 0.01;
+  dem::RunControl push = test::quiet_control();
+  push.after_step = [from](dem::Simulation& sim, std::uint64_t) {
+    if (sim.time() < from) return;
+    for (auto& v : sim.particles_mut().v) v.x += 2.0 * sim.dt();
+  };
+  const auto r = dem::run_scene(test::run_options(dir / "b.h5", sets), push);
+  CHECK(r.state == "finished");
+  CHECK_FALSE(r.steady);
+  const auto s = runfile::read_run_summary((dir / "b.h5").string());
+  CHECK(s.regime == "not steady");
+  const auto refused = test::dataset<double>(dir / "b.h5", "checkpoint/driver/rejected_steady");
+  REQUIRE_FALSE(refused.empty());
+  CHECK(refused.front() == first.steady_since);
 }

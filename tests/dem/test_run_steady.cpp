@@ -124,3 +124,33 @@ TEST_CASE("steady detector: flat series steady at the first full window; short s
   sparse.min_samples = 1000;
   CHECK(first_steady(v, e, 0.1, 100, sparse) < 0);
 }
+
+TEST_CASE("averaging window check: a slow drift after a plateau is refused, noise is not",
+          "[dem][run][steady]") {
+  // What the campaign's H = 6, 20 deg run did: a plateau at V_L = 13.37 the detector latched
+  // on, then a decline of ~0.6 % per 10 time units over the 50-unit average.
+  SteadyCriterion c;
+  Noise noise(7);
+  std::vector<double> t, v, flat;
+  for (int k = 0; k <= 100; ++k) {
+    const double tk = 330.0 + 0.5 * k;
+    t.push_back(tk);
+    const double n = 0.03 * noise.normal();
+    v.push_back(13.37 - 0.006 * (tk - 330.0) + n);
+    flat.push_back(13.37 + n);
+  }
+  CHECK(window_drifts(t, v, c));
+  CHECK_FALSE(window_drifts(t, flat, c));
+  // A drift within the tolerance (0.5 % across the window) is no reason to refuse.
+  std::vector<double> slow;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    slow.push_back(flat[k] * (1.0 + 1e-4 * (t[k] - 330.0)));
+  CHECK_FALSE(window_drifts(t, slow, c));
+  // A drift beyond the tolerance but hidden in noise ten times larger: not refused either.
+  std::vector<double> noisy;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    noisy.push_back(13.37 - 0.003 * (t[k] - 330.0) + 3.0 * noise.normal());
+  CHECK_FALSE(window_drifts(t, noisy, c));
+  // Too few samples: never refused.
+  CHECK_FALSE(window_drifts({1, 2, 3}, {1, 2, 3}, c));
+}

@@ -50,4 +50,12 @@ struct SteadyVerdict {
 SteadyVerdict steady_test(const std::vector<double>& t, const std::vector<double>& v_l,
                           const std::vector<double>& e_k_per_grain, const SteadyCriterion& c);
 
+/// The averaging window checked after the fact: V_L's samples (t_k, v_k) over the whole window,
+/// split in halves as above. True when the drift exceeds the tolerance AND is significant
+/// (d > tol max(|m|, 1e-3) and d > confidence s): a plateau the detector latched on ended in a
+/// slow drift (a second, slower relaxation), so the window is no steady average. Noise alone
+/// (d ~ s) never rejects a window.
+bool window_drifts(const std::vector<double>& t, const std::vector<double>& v_l,
+                   const SteadyCriterion& c);
+
 } // namespace chute::dem
