@@ -8,6 +8,7 @@
 #                                                 binary the next start uses (running sweeps keep
 #                                                 theirs)
 #   scenes/campaign/run_campaign.sh run          run (or resume) the stages below, under nice
+#   scenes/campaign/run_campaign.sh stop         SIGTERM the campaign: every run checkpoints
 #   scenes/campaign/run_campaign.sh status       chute sweep status of every grid
 #   scenes/campaign/run_campaign.sh export       export each finished run into data/dem/campaign
 #                                                 (chute dem export) and index them
@@ -63,7 +64,8 @@ cmd_install() {
 pids=()
 stop() {
   echo "run_campaign: stopping (the runs checkpoint; rerun to resume)" >&2
-  for p in "${pids[@]}"; do pkill -TERM -P "$p" 2>/dev/null || true; kill -TERM "$p" 2>/dev/null || true; done
+  # The sweeps of this campaign, wherever their lane is: each checkpoints its runs and exits.
+  pkill -TERM -f "sweep run .* --out $state/" 2>/dev/null || true
   wait
   exit 143
 }
@@ -92,6 +94,11 @@ run_lane() {
       --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force \
       >> "$state/$grid.log" 2>&1 || rc=$?
     # 1: some run failed (kept in the sweep, listed in its log); go on with the campaign.
+    # 2: the grid was refused, or another sweep holds its directory: stop, say where to look.
+    if (( rc == 2 )); then
+      echo "run_campaign: $grid refused (exit 2; see $state/$grid.log): the campaign stops" >&2
+      return 2
+    fi
     if (( rc >= 128 )); then return "$rc"; fi
   done
 }
@@ -100,7 +107,11 @@ cmd_run() {
   need_binary
   ln -sfn "$state" "$here/state"
   trap stop TERM INT
-  local stage lane rc
+  local stage lane rc stop_rc=
+  if pgrep -f "sweep run .* --out $state/" > /dev/null; then
+    echo "run_campaign: a sweep of $state is still running (stop it first: $0 stop)" >&2
+    exit 2
+  fi
   for stage in "${stages[@]}"; do
     echo "run_campaign: $(date -u +%FT%TZ) stage [$stage]"
     pids=()
@@ -111,8 +122,13 @@ cmd_run() {
     done
     for p in "${pids[@]}"; do
       rc=0; wait "$p" || rc=$?
-      if (( rc >= 128 )); then exit "$rc"; fi
+      if (( rc == 2 || rc >= 128 )); then stop_rc=$rc; fi
     done
+    if [[ -n ${stop_rc:-} ]]; then
+      pkill -TERM -f "sweep run .* --out $state/" 2>/dev/null || true
+      wait
+      exit "$stop_rc"
+    fi
   done
   echo "run_campaign: $(date -u +%FT%TZ) every stage done"
 }
@@ -155,9 +171,11 @@ PY
 }
 
 case "${1:-}" in
+  stop) pkill -TERM -f "run_campaign.running.sh run" || true
+        pkill -TERM -f "sweep run .* --out $state/" || true ;;
   install) cmd_install ;;
   run) cmd_run ;;
   status) cmd_status ;;
   export) cmd_export ;;
-  *) echo "usage: $0 install|run|status|export" >&2; exit 2 ;;
+  *) echo "usage: $0 install|run|stop|status|export" >&2; exit 2 ;;
 esac
