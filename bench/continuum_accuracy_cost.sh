@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Accuracy vs cost of the reduced model (issue 7): CVODE tolerance and transverse resolution
 # against error and CPU time, and the speed of one lumped prediction, a 9 x 36 (H, theta) grid
-# and one transverse prediction. Prints markdown tables (README_continuum.md, "Benchmarks").
+# and one transverse prediction. Prints markdown tables (docs/performance.md, "Continuum models").
 #
 # usage: bench/continuum_accuracy_cost.sh [path/to/chute] [--calib FILE|paper]
 # Build first: cmake --build build -j2 --target chute

@@ -1,7 +1,7 @@
 """Reading and plotting helpers shared by the paper notebooks (notebooks/paper_*.ipynb).
 
 No physics here. The helpers read a sweep index (`index.csv`, written by `chute sweep`), the run
-files it names (HDF5, layout in the README, "Run file format") and an optional calibration file
+files it names (HDF5, layout in docs/runs.md, "Run file layout") and an optional calibration file
 (TOML, written by `chute calibrate closures -o`), pick runs, and keep the figures' look the same
 across the notebooks. Units are the paper's: D = m = g = 1, so lengths are in D, velocities in
 sqrt(gD), times in sqrt(D/g).
@@ -29,11 +29,11 @@ import numpy as np  # noqa: E402
 
 # Text columns of the index; every other cell is read as a number (empty: NaN).
 TEXT_COLUMNS = ("run", "file", "status", "state", "regime")
-# Columns every index has after the varied scene keys (README of `chute sweep`).
+# Columns every index has after the varied scene keys (docs/sweeps.md, "The index").
 FIXED_COLUMNS = ("state", "steady", "steady_since", "regime", "duration", "holdup", "angle_deg",
                  "length", "width", "grain_friction", "wall_friction", "stiffness")
 
-# One marker per regime (README_diagnostics.md, "Regime"); the paper's labels.
+# One marker per regime (docs/diagnostics.md, "Regime"); the paper's labels.
 REGIME_STYLE = {
     "U": ("o", "U (unidirectional, layered)"),
     "SR": ("v", "SR (side rolls)"),
@@ -183,7 +183,7 @@ def _text(v):
 def restore_grid(data):
     """Undoes the z crop of `chute dem export` on /fields as `read_group` returns it.
 
-    A summary export drops the rows of the (y, z) grid above the flow (README, "Run file format");
+    A summary export drops the rows of the (y, z) grid above the flow (docs/runs.md, "chute dem export");
     /fields records the run's grid (n_z_original, dz, z_min) and, in crop_lossless = 1, that every
     dropped row repeated the top kept row. Then the maps (2-D arrays with one row per /fields/z
     entry) get those rows back and z its cell centres up to the run's grid, so the figures are those

@@ -345,7 +345,7 @@ void add_common(CLI::App* cmd, CommonArgs& a) {
   cmd->add_flag("--include-unsteady", a.include_unsteady,
                 "also use finished runs that never became steady (quasi-steady data; the report "
                 "and the calibration file list them)");
-  cmd->add_option("INPUT", a.inputs, "run files (.h5) and/or CSV tables (see README, Calibration)")
+  cmd->add_option("INPUT", a.inputs, "run files (.h5) and/or CSV tables (see docs/calibration.md)")
       ->required();
   cmd->add_flag("--json", a.json, "print the report as JSON on stdout");
   cmd->add_option("--method", a.method,

@@ -62,7 +62,7 @@ double TransverseModel::basal_source_du(double u) const noexcept {
 double TransverseModel::shear_stress(double s) const noexcept {
   const double eps = rheo_.shear_rate_reg;
   const double se = std::sqrt(s * s + eps * eps);
-  return pi_ * rheo_.mu(se / sqrt_p_) * s / se; // regularised mu(I) (README "Transverse model")
+  return pi_ * rheo_.mu(se / sqrt_p_) * s / se; // regularised mu(I) (docs/continuum.md)
 }
 double TransverseModel::shear_stress_ds(double s) const noexcept {
   const double eps = rheo_.shear_rate_reg;

@@ -153,7 +153,7 @@ void add_export(CLI::App& dem) {
 void add_keys(CLI::App& dem) {
   auto* c = dem.add_subcommand("keys", "List every scene key with its type, default and range");
   auto markdown = std::make_shared<bool>(false);
-  c->add_flag("--markdown", *markdown, "print a Markdown table (the README's)");
+  c->add_flag("--markdown", *markdown, "print a Markdown table (the one in docs/scenes.md)");
   c->callback([markdown] {
     if (*markdown) {
       std::cout << "| key | type | default | allowed | meaning |\n|---|---|---|---|---|\n";

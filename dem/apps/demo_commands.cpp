@@ -88,7 +88,7 @@ base = "demo_quick_base.toml"
 const std::vector<std::string> kNotebooks = {"paper_friction", "paper_scaling", "paper_profiles"};
 
 constexpr const char* kRealThing =
-    "  The real thing (hours to days of CPU per run; use a cluster, see README \"Sweeps\"):\n"
+    "  The real thing (hours to days of CPU per run; use a cluster, see docs/sweeps.md):\n"
     "    chute sweep run scenes/sweeps/example_grid.toml --workers 2 --threads 8   # the paper's "
     "(H, theta) map\n"
     "    chute dem run scenes/dataset/H4_theta25.toml -o H4_theta25.h5             # or one "
@@ -300,7 +300,7 @@ Plan make_plan(const sweep::Grid& grid) {
 }
 
 void print_plan(const Plan& p, int workers) {
-  // One core does ~1e7 particle-steps/s on these small systems (README "Benchmarks"; the
+  // One core does ~1e7 particle-steps/s on these small systems (docs/performance.md; the
   // demo's runs measured 1.0e7-2e7 on a free core of the build VM); a slower or busy core half
   // that. Runs that pass the steady test stop earlier, so this is an upper bound.
   const double par = std::max(1, std::min<int>(workers, static_cast<int>(p.runs)));

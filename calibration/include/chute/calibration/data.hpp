@@ -2,7 +2,7 @@
 // Inputs of the calibration: DEM run files (their /summary) and CSV tables.
 //
 // Every input file is either an HDF5 run file (chute::runfile) or a CSV table with a header
-// line. The header decides the kind of table (documented in README, "Calibration"):
+// line. The header decides the kind of table (documented in docs/calibration.md, "Inputs"):
 //   friction table   Fr,mu,sigma[,boundary]          boundary = basal | wall (optional column)
 //   scaling table    H,theta_deg,V_L,sigma
 //   runs table       holdup,angle_deg[,width,wall_friction,steady,<key>,<key>_stderr ...]

@@ -1,7 +1,7 @@
 #pragma once
 // Reports of the calibration: human-readable text (with the paper's values alongside), JSON for
-// scripts, and the TOML calibration file read by the reduced model (format in BRIEF/README,
-// "Calibration file").
+// scripts, and the TOML calibration file read by the reduced model (format in
+// docs/calibration.md, "The calibration file").
 #include <map>
 #include <ostream>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// @brief The closures the continuum model is run with: read from a calibration file (TOML,
-/// format in README "Calibration file") or the built-in `paper` set. Any table the file lacks takes
+/// format in docs/calibration.md) or the built-in `paper` set. Any table the file lacks takes
 /// its documented default, and `notes` says which.
 #include <string>
 #include <vector>
@@ -10,7 +10,7 @@
 
 namespace chute::continuum {
 
-/// Depth-averaged bulk rheology of the transverse model (README "Transverse model"): a mu(I) law
+/// Depth-averaged bulk rheology of the transverse model (docs/continuum.md, "Transverse model"): a mu(I) law
 /// mu(I) = mu_s + (mu_2 - mu_s) I / (I + I0) (Jop, Forterre & Pouliquen 2006 form, glass-bead
 /// constants as the default) regularised at zero shear rate by |s| -> sqrt(s^2 + eps^2).
 /// Optional table [rheology] (mu_s, mu_2, i0, shear_rate_reg) in a calibration file.
@@ -44,7 +44,7 @@ struct Calibration {
   std::vector<std::string> notes;
 };
 
-/// The paper's published constants (BRIEF / README "paper constants"), with the hydrostatic wall
+/// The paper's published constants (docs/continuum.md, "Calibration input"), with the hydrostatic wall
 /// load and the default rheology, which the paper does not give (noted).
 Calibration paper_calibration();
 

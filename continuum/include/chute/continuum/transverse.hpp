@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// @brief Transverse model: depth-averaged velocity u(y, t) across the channel, 0 <= y <= W
-/// (README "Transverse model").
+/// (docs/continuum.md, "Transverse model").
 ///
 /// Per unit area of the base (units D = m = g = 1, stresses per grain density):
 ///   H du/dt = H [sin(theta) - cos(theta) mu_b(Fr_b(u)) r(u)] + dT/dy                      (2)

@@ -2,7 +2,7 @@
 // The production run behind `chute dem run` as a library call, so tests can drive it in
 // process (hooks, interruption) and the CLI is a thin wrapper (run_driver.hpp).
 //
-// Run file: RUN.h5 (layout in README, "Run file format"), rewritten atomically at every
+// Run file: RUN.h5 (layout in docs/runs.md, "Run file layout"), rewritten atomically at every
 // checkpoint: the new file is written as RUN.h5.tmp, flushed, fsync'ed and renamed over RUN.h5,
 // so at any moment (SIGKILL included) RUN.h5 is the last complete checkpoint. RUN.xmf next to
 // it lets ParaView open the particle snapshots as a time series.

@@ -1,6 +1,6 @@
 #pragma once
-// The declarative, validated description of a chute run. Loaded from TOML (schema in README,
-// "Scene file"); every key has a type, a default and an allowed range, and anything else is
+// The declarative, validated description of a chute run. Loaded from TOML (schema in
+// docs/scenes.md); every key has a type, a default and an allowed range, and anything else is
 // refused before a run starts, with a message naming the key, the value and the allowed range.
 #include <cstdint>
 #include <optional>
@@ -85,7 +85,7 @@ Scene load_scene_file(const std::string& path, const std::vector<std::string>& o
 Scene default_scene(const std::vector<std::string>& overrides = {});
 const std::string& default_scene_text();
 
-/// One documented scene key: for the README table and `chute dem keys`.
+/// One documented scene key: for `chute dem keys` and the table in docs/scenes.md.
 struct SceneKeyDoc {
   std::string key, type, default_value, range, doc;
 };
