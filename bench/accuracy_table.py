@@ -188,10 +188,10 @@ def window_study(path, transient, windows):
 
 
 def recommend(rows, study, against=None):
-    """The decision rule of bench/results/2026-12-14-accuracy_cost-study.md ("Recommended default
-    for calibration runs"): the cheapest
-    setting whose error in each of V_L, mu_b, mu_w is at most half the one-run uncertainty s* of
-    the reference setting (so it adds at most ~12 % to one run's error in quadrature).
+    """The decision rule of bench/results/2026-12-14-accuracy_cost-study.md ("Recommended
+    default for calibration runs"): the cheapest setting whose error in each of V_L, mu_b, mu_w
+    is at most half the one-run uncertainty s* of the reference setting (so it adds at most ~12 %
+    to one run's error in quadrature).
     s* = the scatter of one run: the standard deviation over the seeds of the reference when
     there is an ensemble, else its run's stderr. An error above s*/2 is "inconclusive" when not
     resolved from noise (|z| < 2) and "fails" when resolved; neither qualifies: an error bar too
@@ -231,8 +231,9 @@ def recommend(rows, study, against=None):
 
 
 def recommend_window(rows):
-    """Rule 3 of the study (bench/results/2026-12-14-accuracy_cost-study.md): the shortest window whose rms error over the tiling is matched by
-    its own mean in-window stderr (z <= 1.5 for V_L, mu_b, mu_w), i.e. whose error bar is honest."""
+    """Rule 3 of the study (bench/results/2026-12-14-accuracy_cost-study.md): the shortest
+    window whose rms error over the tiling is matched by its own mean in-window stderr
+    (z <= 1.5 for V_L, mu_b, mu_w), i.e. whose error bar is honest."""
     sr = [r for r in rows if r["study"] == "window" and r["n_windows"] > 1]
     lines, chosen = [], None
     for v in sorted({r["value"] for r in sr}):

@@ -183,7 +183,8 @@ def _text(v):
 def restore_grid(data):
     """Undoes the z crop of `chute dem export` on /fields as `read_group` returns it.
 
-    A summary export drops the rows of the (y, z) grid above the flow (docs/runs.md, "chute dem export");
+    A summary export drops the rows of the (y, z) grid above the flow (docs/runs.md, "chute dem
+    export");
     /fields records the run's grid (n_z_original, dz, z_min) and, in crop_lossless = 1, that every
     dropped row repeated the top kept row. Then the maps (2-D arrays with one row per /fields/z
     entry) get those rows back and z its cell centres up to the run's grid, so the figures are those

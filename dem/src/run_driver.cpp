@@ -1,6 +1,6 @@
 // The production run (`chute dem run`): schedule, output, checkpoints, steady state, progress,
-// tripwires. Layout of the run file in docs/runs.md ("Run file layout"); the contract of the library
-// call in chute/dem/run_session.hpp.
+// tripwires. Layout of the run file in docs/runs.md ("Run file layout"); the contract of the
+// library call in chute/dem/run_session.hpp.
 //
 // Scheduling is in integer steps (series every round(series_interval/dt) steps, and so on), so
 // an interrupted and resumed run takes its measurements on exactly the same steps as one that

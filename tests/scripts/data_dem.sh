@@ -21,7 +21,8 @@ import sys, tomllib
 c = tomllib.load(open(sys.argv[1], "rb"))
 f = c["friction"]
 print(sys.argv[1], "mu_min", f["mu_min"], "+-", f["mu_min_stderr"], "fr0", f["fr0"], "+-", f["fr0_stderr"])
-# Our runs against the paper's constants (0.22, 5.46): within 3 sigma, as data/dem/README.md reports.
+# Our runs against the paper's constants (0.22, 5.46): within 3 sigma, as data/dem/README.md
+# reports.
 assert abs(f["mu_min"] - 0.22) < 3 * f["mu_min_stderr"], f
 assert abs(f["fr0"] - 5.46) < 3 * f["fr0_stderr"], f
 assert "scaling" not in c, "alpha is not identifiable: the scaling table must be left out"

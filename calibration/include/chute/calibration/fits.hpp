@@ -12,7 +12,8 @@
 
 namespace chute::calibration {
 
-/// The paper's constants, printed alongside every fit (BRIEF, "paper constants").
+/// The paper's constants, printed alongside every fit (listed in docs/calibration.md, "The
+/// fitted laws").
 namespace paper {
 inline constexpr double mu_min = 0.22, fr0 = 5.46, mu_sat = 0.593;
 inline constexpr double alpha = 0.2, a = -48.0, b = 147.0; // a, b swapped w.r.t. the print

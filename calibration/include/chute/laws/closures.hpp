@@ -49,7 +49,8 @@ struct WallFriction {
 struct ScalingLaw {
   double alpha = 0.2;
   double a = -48.0; // the paper prints A = 147, B = -48; as printed V_L falls with theta, so
-  double b = 147.0; // the built-in default takes them swapped (see docs/calibration.md, "The fitted laws").
+  double b = 147.0; // the built-in default takes them swapped (docs/calibration.md, "The fitted
+                    // laws").
   double velocity(double holdup, double theta) const noexcept {
     return std::pow(holdup, alpha) * (a + b * std::sin(theta));
   }

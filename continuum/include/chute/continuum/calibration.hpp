@@ -10,9 +10,9 @@
 
 namespace chute::continuum {
 
-/// Depth-averaged bulk rheology of the transverse model (docs/continuum.md, "Transverse model"): a mu(I) law
-/// mu(I) = mu_s + (mu_2 - mu_s) I / (I + I0) (Jop, Forterre & Pouliquen 2006 form, glass-bead
-/// constants as the default) regularised at zero shear rate by |s| -> sqrt(s^2 + eps^2).
+/// Depth-averaged bulk rheology of the transverse model (docs/continuum.md, "Transverse model"):
+/// a mu(I) law mu(I) = mu_s + (mu_2 - mu_s) I / (I + I0) (Jop, Forterre & Pouliquen 2006 form,
+/// glass-bead constants as the default) regularised at zero shear rate by |s| -> sqrt(s^2 + eps^2).
 /// Optional table [rheology] (mu_s, mu_2, i0, shear_rate_reg) in a calibration file.
 struct Rheology {
   double mu_s = 0.38;
@@ -44,8 +44,8 @@ struct Calibration {
   std::vector<std::string> notes;
 };
 
-/// The paper's published constants (docs/continuum.md, "Calibration input"), with the hydrostatic wall
-/// load and the default rheology, which the paper does not give (noted).
+/// The paper's published constants (docs/continuum.md, "Calibration input"), with the
+/// hydrostatic wall load and the default rheology, which the paper does not give (noted).
 Calibration paper_calibration();
 
 /// Reads a calibration file. Throws chute::InputError naming the file, key, value and allowed

@@ -36,7 +36,8 @@ void write_grid_json(std::ostream& os, const Calibration& calib, const GridReque
                      const GridResult& res);
 
 /// Prints the accuracy-vs-cost tables (rtol sweep, grid sweep) and the timings of one lumped
-/// prediction, a 9 x 36 lumped grid and one transverse prediction (docs/performance.md, "Continuum models").
+/// prediction, a 9 x 36 lumped grid and one transverse prediction (docs/performance.md,
+/// "Continuum models").
 void run_benchmarks(std::ostream& os, const Calibration& calib);
 
 } // namespace chute::continuum

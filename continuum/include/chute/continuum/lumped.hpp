@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// @brief Lumped (width- and depth-averaged) model of the confined chute (docs/continuum.md, "Lumped model").
+/// @brief Lumped (width- and depth-averaged) model of the confined chute (docs/continuum.md,
+/// "Lumped model").
 ///
 /// Per unit length, the momentum balance of the whole flowing layer is (units D = m = g = 1)
 ///   dV/dt = cos(theta) [ tan(theta) - mu_b(Fr_b) - mu_w(Fr_w) lambda(Fr) ]              (1)

@@ -1,7 +1,8 @@
 #pragma once
 // The summary of a DEM run: the product of a run and the interface between the DEM, calibration,
 // the fit-and-compare suite and the notebooks. Stored in the run's HDF5 file under /summary
-// (layout in docs/runs.md, "Run file layout"). This library depends on HDF5 only, never on the engine.
+// (layout in docs/runs.md, "Run file layout"). This library depends on HDF5 only, never on the
+// engine.
 #include <cmath>
 #include <limits>
 #include <map>

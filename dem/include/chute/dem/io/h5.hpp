@@ -1,6 +1,6 @@
 #pragma once
-// Thin RAII layer over the HDF5 1.10 C API for the run file (layout in docs/runs.md,
-// "Run file layout"): handles that close themselves, typed attributes, whole datasets, and datasets that
+// Thin RAII layer over the HDF5 1.10 C API for the run file (layout in docs/runs.md, "Run file
+// layout"): handles that close themselves, typed attributes, whole datasets, and datasets that
 // grow along their first dimension (time series, snapshots). Errors throw chute::RunError on
 // writing and chute::InputError on reading (a damaged or foreign file is bad input).
 #include <hdf5.h>
