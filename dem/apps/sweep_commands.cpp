@@ -80,9 +80,11 @@ void add_sweep_commands(CLI::App& app) {
   ix->add_option("paths", *paths, "a sweep directory, or run files / directories")->required();
   ix->add_option("-o,--output", *out,
                  "directory for the index (default: the directory given, else the current one)");
-  ix->callback([paths, out] {
+  auto md = std::make_shared<std::string>();
+  ix->add_option("--markdown", *md, "also write the index as a Markdown table to this file");
+  ix->callback([paths, out, md] {
     std::filesystem::path where;
-    const std::size_t n = sweep::write_index_for(*paths, *out, &where);
+    const std::size_t n = sweep::write_index_for(*paths, *out, &where, *md);
     std::cout << "chute sweep index: " << n << " runs -> " << (where / "index.csv").string() << ", "
               << (where / "index.h5").string() << "\n";
   });

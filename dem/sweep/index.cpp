@@ -229,6 +229,53 @@ std::string to_csv(const IndexTable& t) {
   return out;
 }
 
+std::string to_markdown(const IndexTable& t) {
+  auto g4 = [](double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.4g", v);
+    return std::string(buf);
+  };
+  struct Col {
+    std::string head;
+    const IndexColumn* value;
+    const IndexColumn* err;
+  };
+  std::vector<Col> cols;
+  const std::pair<const char*, const char*> plain[] = {
+      {"run", "run"},           {"H", "holdup"},
+      {"θ (°)", "angle_deg"},   {"k_n", "stiffness"},
+      {"state", "state"},       {"regime", "regime"},
+      {"duration", "duration"}, {"steady since", "steady_since"}};
+  for (const auto& [head, name] : plain)
+    if (const IndexColumn* c = t.find(name)) cols.push_back({head, c, nullptr});
+  for (const char* name :
+       {"V_L", "V_b", "V_w", "mu_b", "mu_w", "lambda", "balance_residual", "final_acceleration"})
+    if (const IndexColumn* c = t.find(name))
+      cols.push_back({name, c, t.find(std::string(name) + "_stderr")});
+  std::string out = "|";
+  for (const Col& c : cols) out += " " + c.head + " |";
+  out += "\n|";
+  for (std::size_t k = 0; k < cols.size(); ++k) out += "---|";
+  out += "\n";
+  for (std::size_t i = 0; i < t.rows; ++i) {
+    out += "|";
+    for (const Col& c : cols) {
+      std::string cell;
+      if (!c.value->numeric) {
+        cell = c.value->texts[i];
+      } else if (std::isfinite(c.value->numbers[i])) {
+        cell = g4(c.value->numbers[i]);
+        if (c.err && std::isfinite(c.err->numbers[i])) cell += " ± " + g4(c.err->numbers[i]);
+      }
+      for (char& ch : cell)
+        if (ch == '|') ch = '/';
+      out += " " + cell + " |";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
 std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
   std::vector<std::vector<std::string>> rows;
   std::vector<std::string> row;

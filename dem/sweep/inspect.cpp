@@ -246,7 +246,7 @@ std::string status_json(const SweepView& v) {
 }
 
 std::size_t write_index_for(const std::vector<std::string>& paths, const std::string& out_dir,
-                            fs::path* written_dir) {
+                            fs::path* written_dir, const std::string& markdown) {
   if (paths.empty()) throw InputError("chute sweep index: give a sweep directory or run files");
   IndexMeta meta;
   meta.command = command_line();
@@ -307,6 +307,11 @@ std::size_t write_index_for(const std::vector<std::string>& paths, const std::st
   const IndexTable t = build_index(keys, entries);
   write_index_csv(out / "index.csv", t);
   write_index_h5(out / "index.h5", t, meta);
+  if (!markdown.empty()) {
+    std::ofstream md(markdown, std::ios::binary | std::ios::trunc);
+    md << to_markdown(t);
+    if (!md) throw RunError("cannot write '" + markdown + "'");
+  }
   if (written_dir) *written_dir = out;
   return t.rows;
 }

@@ -167,7 +167,7 @@ PY
       echo "run_campaign: exported $f -> data/dem/campaign/$name.h5"
     fi
   done
-  "$chute" sweep index "$out" -o "$out"
+  "$chute" sweep index "$out" -o "$out" --markdown "$out/runs.md"
 }
 
 case "${1:-}" in

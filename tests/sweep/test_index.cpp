@@ -174,3 +174,21 @@ TEST_CASE("index: sweep index over run files (not a sweep: no varied columns)", 
   CHECK(std::filesystem::exists(dir / "out" / "index.h5"));
   CHECK_THROWS_AS(sweep::write_index_for({(dir / "data" / "notes.h5").string()}, ""), InputError);
 }
+
+TEST_CASE("index: the Markdown table a dataset README shows", "[sweep][index]") {
+  const sweep::IndexTable t = sweep::build_index({"geometry.holdup"}, three_entries());
+  const std::string md = sweep::to_markdown(t);
+  std::istringstream in(md);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  REQUIRE(lines.size() == 5); // header, rule, three runs
+  CHECK(lines[0] == "| run | H | θ (°) | k_n | state | regime | duration | steady since | V_L | "
+                    "mu_b |");
+  CHECK(lines[1] == "|---|---|---|---|---|---|---|---|---|---|");
+  // V_L = 10 H + theta with stderr 0.01 H; mu_b has no stderr; a pending run has empty cells.
+  CHECK(lines[2] == "| r0000_holdup-4 | 4 | 20 | 2e+05 | steady | SR | 500 | 120.5 | 60 ± 0.04 | "
+                    "0.3 |");
+  CHECK(lines[3] == "| r0001_holdup-6 |  |  |  |  |  |  |  |  |  |");
+  CHECK(lines[4] == "| odd, \"name\" | 8 | 30 | 2e+05 | tripped | not steady | 500 |  | 110 ± "
+                    "0.08 | 0.3 |");
+}

@@ -54,6 +54,10 @@ IndexTable build_index(const std::vector<std::string>& vary_keys,
 
 /// The table as RFC 4180 CSV text.
 std::string to_csv(const IndexTable& table);
+/// A Markdown table of the index for people: run, holdup, angle, k_n, state, regime, duration,
+/// steady_since, then `value ± stderr` (4 significant digits) of V_L, V_b, V_w, mu_b, mu_w,
+/// lambda, balance_residual and final_acceleration; a column no run has is left out.
+std::string to_markdown(const IndexTable& table);
 /// Parses RFC 4180 CSV text into rows of fields (CRLF or LF line ends). Throws InputError.
 std::vector<std::vector<std::string>> parse_csv(const std::string& text);
 

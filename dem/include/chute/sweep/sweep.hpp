@@ -68,6 +68,7 @@ std::vector<std::string> vary_keys(const Grid& grid);
 /// any run files and directories of run files (searched recursively; no varied columns).
 /// Returns the number of rows written.
 std::size_t write_index_for(const std::vector<std::string>& paths, const std::string& out_dir,
-                            std::filesystem::path* written_dir = nullptr);
+                            std::filesystem::path* written_dir = nullptr,
+                            const std::string& markdown = "");
 
 } // namespace chute::sweep
