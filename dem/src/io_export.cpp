@@ -4,6 +4,7 @@
 // the export keeps the ones the project reads, crops the empty rows above the flow, and writes
 // them shuffled + gzip'd, which is what makes committing them sensible.
 #include "chute/dem/io/export.hpp"
+#include "chute/dem/run_continuation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -390,6 +391,40 @@ void copy_group(hid_t from, const Walk& w) {
   }
 }
 
+/// /history of a continuation: the V_L series of every earlier file of its chain of sources
+/// (initial.run_file, followed back while the files exist), each on its own clock with the time
+/// since rest of its t = 0, so one V_L(t) from rest can be drawn from the export alone.
+void copy_history(hid_t src, hid_t dst) {
+  auto link = read_continuation(src);
+  if (!link || h5::exists(dst, "history")) return; // a re-export copied the first one's
+  h5::Handle hg = h5::create_group(dst, "history");
+  int k = 0;
+  std::string missing;
+  while (link) {
+    std::error_code ec;
+    if (!fs::is_regular_file(link->path, ec)) {
+      missing = link->path;
+      break;
+    }
+    h5::Handle f = h5::open_file(link->path, false);
+    auto before = read_continuation(f.id());
+    h5::Handle g = h5::create_group(hg.id(), "source" + std::to_string(++k));
+    h5::attr(g.id(), "run_file", link->path);
+    h5::attr(g.id(), "state", link->state);
+    h5::attr(g.id(), "angle_deg", link->angle_deg);
+    h5::attr(g.id(), "stiffness", link->stiffness);
+    h5::attr(g.id(), "time_offset", before ? before->time_offset : 0.0);
+    h5::attr(g.id(), "continued_at", link->time);
+    if (h5::exists(f.id(), "observables/V_L/time")) {
+      h5::write(g.id(), "time", h5::read<double>(f.id(), "observables/V_L/time"));
+      h5::write(g.id(), "V_L", h5::read<double>(f.id(), "observables/V_L/value"));
+    }
+    link = std::move(before);
+  }
+  h5::attr(hg.id(), "sources", static_cast<long long>(k));
+  h5::attr(hg.id(), "missing", missing);
+}
+
 bool same(double a, double b) {
   return a == b || (std::isnan(a) && std::isnan(b));
 }
@@ -532,6 +567,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
     std::exception_ptr error;
     copy_group(src.id(), Walk{dst.id(), options.deflate_level, options.keep_particles, true, &plan,
                               &error, &lossless});
+    copy_history(src.id(), dst.id());
     if (h5::exists(dst.id(), "summary")) {
       regime = classify_again(src.id());
       write_regime(dst.id(), regime);

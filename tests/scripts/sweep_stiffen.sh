@@ -61,5 +61,22 @@ out=$("$chute" sweep run grid.toml 2>&1); rc=$?
 check || fail=1
 out=$("$chute" sweep run grid.toml 2>&1); rc=$?
 [[ $rc -eq 0 && "$out" == *"0 to start, 0 to resume, 0 to restart, 1 done"* ]] || bad "rerun: $out"
+# The export carries the chain's V_L series (/history), and so does an export of the export.
+"$chute" dem export $run.h5 -o summary.h5 > /dev/null || bad "export failed"
+"$chute" dem export summary.h5 -o summary2.h5 > /dev/null || bad "re-export failed"
+/usr/bin/python3 - "$run" <<'PY' || fail=1
+import sys, h5py, numpy as np
+run = sys.argv[1]
+for name in ("summary.h5", "summary2.h5"):
+    h = h5py.File(name, "r")["history"]
+    assert h.attrs["sources"] == 2 and h.attrs["missing"] in (b"", ""), dict(h.attrs)
+    s1, s2 = h["source1"], h["source2"]  # the nearest source first
+    assert s1.attrs["run_file"].decode().endswith(".seg2.h5") and s1.attrs["stiffness"] == 8e5
+    assert s2.attrs["run_file"].decode().endswith(".seg1.h5") and s2.attrs["time_offset"] == 0
+    seg2 = h5py.File(run + ".seg2.h5", "r")
+    assert np.array_equal(s1["V_L"][:], seg2["observables/V_L/value"][:])
+    assert s1.attrs["time_offset"] == seg2["initial"].attrs["time_offset"]
+print("ok   the export holds the chain's V_L series")
+PY
 echo "ok   a finished ladder is done"
 exit $fail
