@@ -152,7 +152,9 @@ EngineState load_engine_state(hid_t g) {
     std::iota(same.begin(), same.end(), 0u);
     relabel_pairs(nl, same);
   }
-  nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N);
+  // Empty: the list is stale and the next step rebuilds it (a continuation at another skin,
+  // checkpointed before its first step).
+  nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N, true);
   for (int w = 0; w < 3; ++w) {
     const std::string name = "wall_list_" + std::to_string(w);
     std::vector<std::uint32_t>& grain = s.walls.grain[w];

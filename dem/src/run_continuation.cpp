@@ -85,9 +85,9 @@ EngineState load_continuation(const Scene& scene, double dt, ContinuationSource&
     throw InputError(where + " holds " + std::to_string(st.particles.size()) +
                      " grains; this scene's holdup " + num(scene.holdup) + " makes " +
                      std::to_string(scene.grain_count()) + ": a continuation keeps the grains");
-  if (st.list.skin != scene.skin)
-    throw InputError(where + " was run with contact.skin = " + num(st.list.skin) +
-                     "; this scene has " + num(scene.skin) + ": keep the skin");
+  // A list made for another skin is stale: without its build positions the first step
+  // rebuilds it for this scene's skin (NeighbourList::needs_rebuild), carrying the springs.
+  if (st.list.skin != scene.skin) st.list.x_at_rebuild.clear();
   src.time = st.time;
   src.step = static_cast<long long>(st.step);
   src.time_offset += st.time;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "chute/common/error.hpp"
+#include "chute/dem/io/checkpoint.hpp"
 #include "chute/dem/io/h5.hpp"
 #include "chute/dem/run_continuation.hpp"
 #include "chute/dem/run_session.hpp"
@@ -139,7 +140,6 @@ TEST_CASE("a continuation keeps the channel and the grains, and needs a checkpoi
   };
   try_with({"geometry.width=7"}, "a continuation keeps the channel");
   try_with({"geometry.holdup=1"}, "a continuation keeps the grains");
-  try_with({"contact.skin=0.3"}, "keep the skin");
   try_with({"initial.lammps_data=\"x.data\""}, "both name an initial state");
   {
     auto sets = sloped(0.05);
@@ -163,4 +163,48 @@ TEST_CASE("a resumed run lists every session's code version", "[dem][run][contin
   REQUIRE(dem::run_scene(res, test::quiet_control()).state == "finished");
   const std::string s = sessions_of(a);
   CHECK(std::count(s.begin(), s.end(), '\n') == 2);
+}
+
+TEST_CASE("a continuation at another skin rebuilds the list and keeps the springs",
+          "[dem][run][continuation]") {
+  const fs::path dir = test::scratch("continuation_skin");
+  const fs::path first = dir / "first.h5", same = dir / "same.h5", wide = dir / "wide.h5";
+  dem::run_scene(test::run_options(first, sloped(0.5)), test::quiet_control());
+  auto sets = sloped(0.05);
+  sets.push_back("initial.run_file=\"" + first.string() + "\"");
+  dem::run_scene(test::run_options(same, sets), test::quiet_control());
+  sets.push_back("contact.skin=0.35");
+  dem::run_scene(test::run_options(wide, sets), test::quiet_control());
+  // The same contacts with the same springs: the trajectories differ only by the order of
+  // summation (another list), far below the physics, over 100 steps.
+  const auto xs = test::dataset<double>(same, "checkpoint/x");
+  const auto xw = test::dataset<double>(wide, "checkpoint/x");
+  REQUIRE(xs.size() == xw.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) worst = std::max(worst, std::abs(xs[i] - xw[i]));
+  CHECK(worst < 1e-9);
+  // Lost springs would show: a sticking contact restarting from zero moves its grains by far
+  // more than 1e-9 D in 100 steps. The list was rebuilt for the new skin.
+  h5::Quiet q;
+  auto f = h5::open_file(wide.string(), false);
+  auto lg = h5::open_group(f.id(), "checkpoint/list");
+  double skin = 0;
+  h5::read_attr(lg.id(), "skin", skin);
+  CHECK(skin == 0.35);
+  // Before its first step such a state has no build positions; a checkpoint of it reads back
+  // so (a run killed right after its first write resumes and rebuilds).
+  dem::Scene sc = dem::parse_scene(dem::default_scene_text(), "<test>", sets);
+  dem::ContinuationSource src;
+  const dem::EngineState st = dem::load_continuation(sc, 1e-3, src);
+  CHECK(st.list.x_at_rebuild.empty());
+  {
+    auto out = h5::create_file((dir / "stale.h5").string());
+    auto g = h5::create_group(out.id(), "checkpoint");
+    dem::io::save_engine_state(g.id(), st);
+  }
+  auto in = h5::open_file((dir / "stale.h5").string(), false);
+  auto g = h5::open_group(in.id(), "checkpoint");
+  const dem::EngineState back = dem::io::load_engine_state(g.id());
+  CHECK(back.list.x_at_rebuild.empty());
+  CHECK(back.list.entries.size() == st.list.entries.size());
 }

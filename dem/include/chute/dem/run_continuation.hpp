@@ -4,7 +4,8 @@
 // Two uses: a run that tripped the overlap guard goes on at a stiffer k_n (chute sweep's
 // [stiffen] ladder), and a flow is continued to a neighbouring angle (hysteresis checks).
 //
-// The source must describe the same channel (length, width or y-period, grain count). The
+// The source must describe the same channel (length, width or y-period, grain count); a list
+// made for another contact.skin is rebuilt at the first step, its springs carried. The
 // tangential springs are carried as displacements, so their force scales with the new k_t
 // (and each is capped by the new Coulomb bound at its next evaluation); the normal force of a
 // touching pair follows its overlap at the new k_n. The first half kick uses the forces saved
