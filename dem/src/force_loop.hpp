@@ -91,6 +91,12 @@ struct ThreadWork {
   std::vector<std::vector<Reaction>> kept; ///< per thread, this evaluation's
   std::vector<ContactBatch> pairs, walls;  ///< lane buffers, per thread
   std::vector<DriftBounds> opened;         ///< per range: the bounds of the drift it opened
+  /// Each grain's slab (DriftBounds) at the list's rebuild; empty when the list has no
+  /// rebuild positions.
+  std::vector<std::uint8_t> slab;
+  const std::uint8_t* slab_of_grain() const noexcept {
+    return slab.empty() ? nullptr : slab.data();
+  }
   /// Per range: the evaluation (`epoch`) whose blocks it has finished. Range k's grains are
   /// written (kept reactions) and read (as partners) only by the ranges above it, so its gather
   /// and kick wait for those alone instead of a barrier of all threads: the top range never
@@ -331,6 +337,7 @@ struct Drift {
   double dt = 0;
   const Vec3* x0 = nullptr;
   const ThreadWork* near = nullptr;
+  const std::uint8_t* slab = nullptr; ///< each grain's slab at the rebuild (DriftBounds)
   CHUTE_INLINE void apply(Particles& p, std::size_t i, const Vec3& v,
                           DriftBounds& b) const noexcept {
     p.x[i] += dt * v;
@@ -338,6 +345,11 @@ struct Drift {
       const Vec3 d = p.x[i] - x0[i];
       b.lo = std::min(b.lo, d.x);
       b.hi = std::max(b.hi, d.x);
+      if (slab) {
+        const int s = slab[i];
+        b.slab_lo[s] = std::min(b.slab_lo[s], d.x);
+        b.slab_hi[s] = std::max(b.slab_hi[s], d.x);
+      }
       b.yz2 = std::max(b.yz2, d.y * d.y + d.z * d.z);
       if (near) {
         const Vec3 e = near->since_near(d, i);
@@ -512,7 +524,7 @@ private:
   static DriftBounds kick_and_open(ForceLoopContext& ctx, std::size_t i0, std::size_t i1,
                                    const Vec3* x0, const ThreadWork* near) noexcept {
     const HalfKick k = *ctx.kick;
-    const Drift d{ctx.dt, x0, near};
+    const Drift d{ctx.dt, x0, near, x0 ? ctx.work.slab_of_grain() : nullptr};
     Particles& p = ctx.state.particles;
     DriftBounds b;
     for (std::size_t i = i0; i < i1; ++i) {

@@ -1,6 +1,7 @@
 #include "chute/dem/neighbour_list.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -44,7 +45,21 @@ bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcep
   // at V_L ~ 20) while grains barely move relative to each other: the midrange shift makes the
   // rebuild rate follow the shear, not the speed (LAMMPS's criterion follows the speed).
   const auto disp = [&](long i) { return p.x[i] - x_at_rebuild[i]; };
-  return !within_shifted(n, disp, lim2, false, threads);
+  if (within_shifted(n, disp, lim2, false, threads)) return false;
+  // A sheared bed: the shift slab by slab (slabs_within), from the same displacements the
+  // drift's bounds gather (Simulation::step), so its surely-test implies this one.
+  const double cell = cell_size(p, skin);
+  std::array<double, kDriftSlabs> lo, hi;
+  lo.fill(std::numeric_limits<double>::infinity());
+  hi.fill(-std::numeric_limits<double>::infinity());
+  double yz2 = 0.0;
+  for (long i = 0; i < n; ++i) {
+    const Vec3 d = disp(i);
+    const int s = drift_slab(x_at_rebuild[i].z, cell);
+    lo[s] = std::min(lo[s], d.x), hi[s] = std::max(hi[s], d.x);
+    yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
+  }
+  return !slabs_within(lo.data(), hi.data(), yz2, 0.5 * skin, 1.0);
 }
 
 bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const noexcept {

@@ -48,6 +48,17 @@ void Simulation::rebuild_list() {
 
 void Simulation::prepare_threads() {
   work_->prepare(state_.list, state_.particles.size(), threads_, scene_.near_skin);
+  // The grains' slabs for the drift's bounds, a list cell high, from the rebuild positions.
+  const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
+  std::vector<std::uint8_t>& slab = work_->slab;
+  if (x0.size() == state_.particles.size()) {
+    const double h = NeighbourList::cell_size(state_.particles, state_.list.skin);
+    slab.resize(x0.size());
+    for (std::size_t i = 0; i < x0.size(); ++i)
+      slab[i] = static_cast<std::uint8_t>(drift_slab(x0[i].z, h));
+  } else {
+    slab.clear();
+  }
   work_for_rebuild_ = state_.list.rebuild_count;
 }
 
@@ -87,7 +98,8 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records, boo
     // One pass over the grains per half step (spins in the same pass: one sweep of memory,
     // not two); a scene without rotation has no spin code in its loops. Each thread takes the
     // grains of its force-loop range (ThreadWork), whose data are then in its own cache.
-    const Drift drift{dt, bounds ? x0.data() : nullptr, near_bounds ? &work : nullptr};
+    const Drift drift{dt, bounds ? x0.data() : nullptr, near_bounds ? &work : nullptr,
+                      bounds ? work.slab_of_grain() : nullptr};
     const auto first_half = [&]<bool Spin, bool Uniform>() {
 #pragma omp parallel num_threads(nt) if (nt > 1)
       {
@@ -112,7 +124,9 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records, boo
       first_half.template operator()<false, false>();
   }
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
-  const bool surely_within = bounds && state_.list.surely_within_skin(b.lo, b.hi, b.yz2);
+  const bool surely_within =
+      bounds && (state_.list.surely_within_skin(b.lo, b.hi, b.yz2) ||
+                 (!work.slab.empty() && slabs_surely_within(b, state_.list.skin)));
   const bool rebuild =
       forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt));
   if (rebuild) rebuild_list();

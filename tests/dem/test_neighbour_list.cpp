@@ -140,3 +140,85 @@ TEST_CASE("the Verlet list is the brute-force list in a wide sparse box (coarsen
   }
   check(p, {L, W, true}, 0.2, 100);
 }
+
+// The rebuild criterion in a sheared bed (v_x = shear z, a thermal spread on every component),
+// stepped ballistically: after every step each touching pair (through any image) is in the
+// list, and the slab-by-slab test rebuilds far less often than one streamwise shift for the
+// whole bed would (the base and the top move apart by the skin within a few steps).
+TEST_CASE("a sheared bed keeps every touching pair listed with fewer rebuilds", "[dem][list]") {
+  const double L = 9.0, W = 10.0, skin = 0.2, dt = 2e-3, shear = 2.0, spread = 0.3;
+  const dem::Periodicity box{L, W, false};
+  dem::Particles p = random_bed(900, L, W, 12.0, 0.5, 0.5, 11);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, spread);
+  for (std::size_t i = 0; i < p.size(); ++i) p.v[i] = {shear * p.x[i].z + g(rng), g(rng), g(rng)};
+  dem::Particles q = p; // stepped with one shift for the whole bed
+  dem::NeighbourList nl, whole;
+  nl.rebuild(p, box, skin, true, 1);
+  whole.rebuild(q, box, skin, true, 1);
+  std::size_t rebuilds = 0, whole_rebuilds = 0, missing = 0, touching = 0;
+  const long n = static_cast<long>(p.size());
+  for (int step = 0; step < 400; ++step) {
+    for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += dt * p.v[i], q.x[i] += dt * q.v[i];
+    if (nl.needs_rebuild(p)) nl.rebuild(p, box, skin, true, 1), ++rebuilds;
+    const auto disp = [&](long i) { return q.x[i] - whole.x_at_rebuild[i]; };
+    if (!dem::within_shifted(n, disp, 0.25 * skin * skin, false, 1))
+      whole.rebuild(q, box, skin, true, 1), ++whole_rebuilds;
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = 0; j < i; ++j) {
+        double dx = p.x[i].x - p.x[j].x;
+        dx -= L * std::round(dx / L);
+        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
+        const double cut = p.r[i] + p.r[j];
+        if (norm2(d) >= cut * cut) continue;
+        ++touching;
+        bool listed = false;
+        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
+          listed = nl.entries[e].j == j;
+        missing += !listed;
+      }
+  }
+  INFO("rebuilds " << rebuilds << ", with one shift " << whole_rebuilds);
+  CHECK(touching > 10000);
+  CHECK(missing == 0);
+  CHECK(rebuilds > 0);
+  CHECK(2 * rebuilds < whole_rebuilds);
+}
+
+// Two rows a slab apart (slabs are a list cell, 1.2 D, high), each moving as a plug, in
+// opposite directions: each slab alone never moves apart, the pair of slabs does, and their
+// grains meet 0.95 D apart in z. A test of each slab alone would miss every such contact.
+TEST_CASE("rows of adjacent slabs sliding past each other are relisted before they touch",
+          "[dem][list]") {
+  const double L = 9.0, W = 10.0, skin = 0.2, dt = 2e-3;
+  const dem::Periodicity box{L, W, false};
+  dem::Particles p;
+  for (int k = 0; k < 6; ++k) {
+    p.add(2 * k, {1.5 * k, 5.0, 0.7}, 0.5, 1.0);             // slab 0, moving +x
+    p.add(2 * k + 1, {1.5 * k + 0.75, 5.0, 1.65}, 0.5, 1.0); // slab 1, moving -x
+    p.v[2 * k] = {1.0, 0.0, 0.0};
+    p.v[2 * k + 1] = {-1.0, 0.0, 0.0};
+  }
+  dem::NeighbourList nl;
+  nl.rebuild(p, box, skin, true, 1);
+  CHECK(nl.entries.empty()); // 1.21 D apart: nothing within the cut-off 1.2
+  std::size_t touching = 0, missing = 0;
+  for (int step = 0; step < 600; ++step) {
+    for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += dt * p.v[i];
+    if (nl.needs_rebuild(p)) nl.rebuild(p, box, skin, true, 1);
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = 0; j < i; ++j) {
+        double dx = p.x[i].x - p.x[j].x;
+        dx -= L * std::round(dx / L);
+        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
+        if (norm2(d) >= 1.0) continue;
+        ++touching;
+        bool listed = false;
+        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
+          listed = nl.entries[e].j == j;
+        missing += !listed;
+      }
+  }
+  CHECK(touching > 500);
+  CHECK(missing == 0);
+}

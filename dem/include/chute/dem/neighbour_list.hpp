@@ -10,6 +10,7 @@
 // when a grain is wrapped across the seam, so a sliding contact keeps its spring across the
 // seam and across rebuilds.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -79,6 +80,37 @@ inline bool surely_within(double lo, double hi, double yz2, double lim) noexcept
   return half * half + yz2 <= (1.0 - 1e-9) * lim * lim;
 }
 
+/// Slabs of the bed for the rebuild criterion (NeighbourList::needs_rebuild): the grains'
+/// heights at the rebuild in slabs one list cell (2 r_max + skin) high, the top slab taking
+/// every grain above. In a sheared flow the base and the surface move apart by far more than
+/// the skin while neighbours barely move relative to each other.
+inline constexpr int kDriftSlabs = 64;
+inline int drift_slab(double z0, double cell) noexcept {
+  const double s = std::floor(z0 / cell);
+  return s <= 0.0 ? 0 : s >= kDriftSlabs - 1 ? kDriftSlabs - 1 : static_cast<int>(s);
+}
+
+/// Verlet's criterion slab by slab. A pair that was not listed was more than r_i + r_j + skin
+/// apart at the rebuild; to touch now its grains must have closed in by more than the skin.
+/// While every grain has moved less than skin/2 across the channel (yz2 <= lim^2), grains whose
+/// heights at the rebuild were a cell apart or more cannot touch, and grains closer than a cell
+/// lie in the same or adjacent slabs. For each such slab pair the midrange shift c of their
+/// streamwise ranges [lo, hi] gives |d_i - c| <= lim for both grains (as in surely_within), so
+/// |d_i - d_j| <= skin for every pair that could touch. `margin` < 1 makes the test sufficient
+/// in floating point (surely_within's 1 - 1e-9). True: the list holds.
+inline bool slabs_within(const double* lo, const double* hi, double yz2, double lim,
+                         double margin) noexcept {
+  if (!(yz2 <= margin * lim * lim)) return false;
+  for (int s = 0; s < kDriftSlabs; ++s) {
+    const int t = s + 1 < kDriftSlabs ? s + 1 : s;
+    const double l = std::min(lo[s], lo[t]), h = std::max(hi[s], hi[t]);
+    if (l > h) continue; // both empty
+    const double half = 0.5 * (h - l);
+    if (!(half * half + yz2 <= margin * lim * lim)) return false;
+  }
+  return true;
+}
+
 /// v with exactly `size` elements (their values to be set), never the old and the new array at
 /// once: a vector grown by resize() doubles its capacity, and assign() allocates the new array
 /// before freeing the old. For the arrays that scale with the list, which the next lists
@@ -97,7 +129,8 @@ public:
   /// The list is the same, entry for entry, whatever the number of threads.
   void rebuild(Particles& p, const Periodicity& box, double skin, bool keep_history,
                int threads = 1);
-  /// True when some grain moved more than skin/2 since the last rebuild.
+  /// True when the list may miss a pair that touches: some grain moved more than skin/2 from a
+  /// common streamwise shift of all grains, and the slab-by-slab test (slabs_within) fails too.
   bool needs_rebuild(const Particles& p, int threads = 1) const noexcept;
   /// True when displacements since the last rebuild with streamwise components in [lo, hi] and
   /// transverse squares d_y^2 + d_z^2 <= yz2 cannot make needs_rebuild() true: a sufficient
