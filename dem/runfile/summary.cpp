@@ -132,11 +132,7 @@ RunSummary read_run_summary(const std::string& path) {
                              H5P_DEFAULT) < 0)
         continue;
       if (!h5::Handle(H5Dopen2(p.id(), name, H5P_DEFAULT), H5Dclose)) continue; // not a dataset
-      try {
-        s.profiles[name] = h5::read<double>(p.id(), name);
-      } catch (const InputError& e) {
-        throw InputError("'" + path + "': profile " + e.what());
-      }
+      s.profiles[name] = h5::read<double>(p.id(), name, nullptr, 1); // names file and profile
     }
   }
   return s;

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "chute/common/error.hpp"
+#include "chute/dem/io/h5.hpp"
 
 namespace chute::dem::diag::h5 {
 
@@ -46,14 +47,8 @@ void write(hid_t parent, const std::string& name, const std::vector<double>& v, 
 }
 
 std::vector<double> read(hid_t parent, const std::string& name) {
-  if (!exists(parent, name)) throw InputError("HDF5 dataset " + name + " is missing");
-  Handle ds(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose);
-  Handle space(H5Dget_space(ds.get()), H5Sclose);
-  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
-  std::vector<double> v(static_cast<std::size_t>(std::max<hssize_t>(0, n)));
-  if (!v.empty() && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    throw InputError("cannot read HDF5 dataset " + name);
-  return v;
+  // The run file's reader: type class, shape and size checked, errors name file and dataset.
+  return ::chute::dem::h5::read<double>(parent, name);
 }
 
 std::vector<std::string> list(hid_t group) {
@@ -90,18 +85,16 @@ void attr(hid_t obj, const std::string& name, const std::string& v) {
 }
 
 double attr_double(hid_t obj, const std::string& name) {
-  if (H5Aexists(obj, name.c_str()) <= 0) throw InputError("HDF5 attribute " + name + " is missing");
-  Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   double v = 0;
-  H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v);
+  if (!::chute::dem::h5::read_attr(obj, name.c_str(), v))
+    throw InputError("HDF5 attribute " + name + " is missing");
   return v;
 }
 
 long long attr_ll(hid_t obj, const std::string& name) {
-  if (H5Aexists(obj, name.c_str()) <= 0) throw InputError("HDF5 attribute " + name + " is missing");
-  Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   long long v = 0;
-  H5Aread(a.get(), H5T_NATIVE_LLONG, &v);
+  if (!::chute::dem::h5::read_attr(obj, name.c_str(), v))
+    throw InputError("HDF5 attribute " + name + " is missing");
   return v;
 }
 

@@ -78,6 +78,9 @@ inline void attr(hid_t obj, const char* name, std::uint64_t v) {
 inline void attr(hid_t obj, const char* name, bool v) {
   attr(obj, name, static_cast<long long>(v));
 }
+// Reading an attribute: false when absent; InputError naming the file, the attribute, what it
+// holds and what was expected when it is not one value of the kind (a number, an integer or a
+// float holding one, a string), or cannot be read.
 bool read_attr(hid_t obj, const char* name, double& v);
 bool read_attr(hid_t obj, const char* name, long long& v);
 bool read_attr(hid_t obj, const char* name, std::string& s);
@@ -97,9 +100,12 @@ void write(hid_t parent, const std::string& name, const std::vector<T>& v) {
 void write_text(hid_t parent, const std::string& name, const std::string& text);
 std::string read_text(hid_t parent, const std::string& name);
 
-/// Reads a whole dataset; `dims` receives its shape. Throws InputError naming the dataset.
+/// Reads a whole dataset; `dims` receives its shape. Throws InputError naming the file and the
+/// dataset when it is absent, not numbers (integers for an integer T), not of rank `rank`
+/// (when rank >= 0), or larger than the file can hold.
 template <class T>
-std::vector<T> read(hid_t parent, const std::string& name, std::vector<hsize_t>* dims = nullptr);
+std::vector<T> read(hid_t parent, const std::string& name, std::vector<hsize_t>* dims = nullptr,
+                    int rank = -1);
 
 /// Appends `rows` rows of shape `row_dims` to a dataset growing along its first dimension,
 /// creating it (chunked, unlimited) when absent.
