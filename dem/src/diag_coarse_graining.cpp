@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "chute/common/error.hpp"
 #include "chute/dem/units.hpp"
@@ -85,16 +86,23 @@ Grid make_grid(const Scene& s) {
   g.length = s.length;
   g.width = s.width;
   g.periodic_y = s.periodic_y;
-  g.y.n = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(s.width / s.field_dy)));
+  // Cell counts in floating point first: a spacing of 1e-300 must not overflow an integer
+  // (parse_scene refuses such grids; this guards scenes built in code).
+  const double ny = std::max(1.0, std::round(s.width / s.field_dy));
+  const double nz = std::max(1.0, std::ceil(s.field_zmax / s.field_dz - 1e-9));
+  if (!(ny * nz <= kMaxFieldCells)) {
+    std::ostringstream os;
+    os << ny * nz << " cells";
+    throw InputError(
+        out_of_range_message("output.field_dy/field_dz", os.str(), "at most 5e7 cells"));
+  }
+  g.y.n = static_cast<std::size_t>(ny);
   g.y.h = s.width / static_cast<double>(g.y.n);
   g.y.lo = g.y.hi = s.periodic_y ? Edge::Periodic : Edge::Mirror;
-  g.z.n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(s.field_zmax / s.field_dz - 1e-9)));
+  g.z.n = static_cast<std::size_t>(nz);
   g.z.h = s.field_dz;
   g.z.lo = Edge::Mirror; // the base
   g.z.hi = Edge::Open;   // the free surface: grains above field_zmax are not on the grid
-  if (g.cells() > 50'000'000)
-    throw InputError(out_of_range_message("output.field_dy/field_dz", std::to_string(g.cells()) + " cells",
-                                          "at most 5e7 cells"));
   return g;
 }
 

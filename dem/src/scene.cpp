@@ -394,6 +394,24 @@ Scene parse_scene(const std::string& text, const std::string& origin,
   if (s.grain_count() > 50'000'000)
     throw InputError(out_of_range_message("geometry.holdup", std::to_string(s.holdup),
                                           "at most 5e7 grains (6 H L W / pi)"));
+  // The cross-section grid (diag_coarse_graining.cpp, make_grid): its cell count, worked out in
+  // floating point so that a tiny spacing cannot overflow an integer, is capped. The key named
+  // is the axis with more cells.
+  {
+    const double ny = std::max(1.0, std::round(s.width / s.field_dy));
+    const double nz = std::max(1.0, std::ceil(s.field_zmax / s.field_dz - 1e-9));
+    if (!(ny * nz <= kMaxFieldCells)) {
+      const bool by_y = ny >= nz;
+      std::ostringstream v, why;
+      v << (by_y ? s.field_dy : s.field_dz) << " (output.field_" << (by_y ? "dz = " : "dy = ")
+        << (by_y ? s.field_dz : s.field_dy) << ")";
+      why << "a cross-section grid of at most " << kMaxFieldCells << " cells (width " << s.width
+          << " / output.field_dy x output.field_zmax " << s.field_zmax
+          << " / output.field_dz gives " << ny * nz << ")";
+      throw InputError(
+          out_of_range_message(by_y ? "output.field_dy" : "output.field_dz", v.str(), why.str()));
+    }
+  }
   if (s.mode == "until_steady" && s.max_duration < s.average_window)
     throw InputError(out_of_range_message("run.max_duration", std::to_string(s.max_duration),
                                           ">= run.average_window = " + std::to_string(s.average_window)));

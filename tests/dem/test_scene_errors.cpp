@@ -149,3 +149,22 @@ TEST_CASE("a seeded mutation fuzzer over scene files finds no crash or unhandled
   CHECK(refused > 1000);
   CHECK(accepted > 100);
 }
+
+TEST_CASE("a cross-section grid of too many cells is refused at parsing, naming the key",
+          "[dem][scene][sanitize]") {
+  // width 68 / 1e-300 cells across: once accepted, then "cannot create std::vector larger than
+  // max_size()" in the run (the count overflowed size_t).
+  const std::string dy = error_of({"output.field_dy=1e-300"});
+  CHECK_THAT(dy, Contains("output.field_dy = 1e-300") && Contains("at most 5e+07 cells") &&
+                     Contains("gives 2.72e+304"));
+  // 68 / 0.5 = 136 across, 40 / 1e-5 = 4e6 up: 5.44e8 cells, the z spacing named.
+  const std::string dz = error_of({"output.field_dz=1e-5"});
+  CHECK_THAT(dz, Contains("output.field_dz = 1e-05") && Contains("gives 5.44e+08"));
+  // Both fine alone, too many together: 68 / 0.01 x 40 / 0.001 = 2.72e8.
+  CHECK_THAT(error_of({"output.field_dy=0.01", "output.field_dz=0.001"}),
+             Contains("output.field_dz = 0.001 (output.field_dy = 0.01)"));
+  // At the cap and just under: accepted (68 / 0.068 = 1000 across, 40 / 0.0008 = 5e4 up).
+  CHECK(error_of({"output.field_dy=0.068", "output.field_dz=0.0008"}).empty());
+  CHECK_THAT(error_of({"output.field_dy=0.068", "output.field_dz=0.00079"}),
+             Contains("output.field_dz"));
+}

@@ -20,6 +20,10 @@ struct ContactTypeSpec {
   std::optional<double> gamma_t;       ///< expert: tangential damping rate
 };
 
+/// The most cells a cross-section grid may have (output.field_dy, field_dz, field_zmax): scenes
+/// asking for more are refused at parsing.
+inline constexpr double kMaxFieldCells = 5e7;
+
 struct Scene {
   // [geometry]
   double length = 20.0;
