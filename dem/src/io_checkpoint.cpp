@@ -113,6 +113,17 @@ EngineState load_engine_state(hid_t g) {
     throw InputError("the checkpoint's neighbour list has no skin or rebuild count");
   nl.rebuild_count = static_cast<std::uint64_t>(rc);
   nl.offsets = get_n<std::uint32_t>(lg.id(), "offsets", N + 1);
+  // The offsets start at 0 and never decrease, checked before anything is indexed by them.
+  const std::string disorder = "the checkpoint's neighbour list has offsets out of order: ";
+  if (nl.offsets[0] != 0)
+    throw InputError(disorder + "offsets[0] = " + std::to_string(nl.offsets[0]) +
+                     ", expected 0 (damaged checkpoint)");
+  for (std::size_t i = 0; i < N; ++i)
+    if (nl.offsets[i] > nl.offsets[i + 1])
+      throw InputError(disorder + "offsets[" + std::to_string(i) +
+                       "] = " + std::to_string(nl.offsets[i]) + " > offsets[" +
+                       std::to_string(i + 1) + "] = " + std::to_string(nl.offsets[i + 1]) +
+                       ", expected non-decreasing (damaged checkpoint)");
   const std::size_t M = nl.offsets.back();
   auto ej = get_n<std::uint32_t>(lg.id(), "j", M);
   auto es = get_n<std::int32_t>(lg.id(), "images", 4 * M);
@@ -134,11 +145,7 @@ EngineState load_engine_state(hid_t g) {
   // lower grain: such a list is turned round, springs and all (the run goes on with the same
   // contacts; its round-off follows the new order of summation).
   bool by_lower = false, by_higher = false;
-  if (nl.offsets[0] != 0)
-    throw InputError("the checkpoint's neighbour list has offsets out of order (damaged)");
   for (std::size_t i = 0; i < N; ++i) {
-    if (nl.offsets[i] > nl.offsets[i + 1])
-      throw InputError("the checkpoint's neighbour list has offsets out of order (damaged)");
     for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
       if (nl.entries[e].j == i)
         throw InputError("the checkpoint's neighbour list pairs a grain with itself (damaged)");

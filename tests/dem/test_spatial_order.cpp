@@ -8,6 +8,7 @@
 #include <map>
 #include <tuple>
 
+#include "chute/common/error.hpp"
 #include "chute/dem/io/checkpoint.hpp"
 #include "chute/dem/io/h5.hpp"
 #include "chute/dem/spatial_order.hpp"
@@ -291,6 +292,41 @@ TEST_CASE("a checkpoint with one wall spring per grain loads and runs on as the 
   for (int w = 0; w < 3; ++w) CHECK(x.walls().grain[w] == y.walls().grain[w]);
   std::remove(a.c_str());
   std::remove(b.c_str());
+}
+
+TEST_CASE("a checkpoint with neighbour-list offsets out of order is refused before they index",
+          "[dem][order][checkpoint][sanitize]") {
+  // The offsets were checked in the loop that walks the pairs they delimit: a rise past the
+  // number of pairs at grain 0 was walked (out of bounds) before the fall at grain 1 was seen.
+  auto sim = make(bed(1));
+  sim.run(50);
+  const dem::EngineState now = sim.save_state();
+  REQUIRE(now.particles.size() > 3);
+  const std::string path = "test_offsets_order.h5";
+  const auto load_with = [&](std::size_t at, std::uint32_t value) -> std::string {
+    {
+      dem::h5::Handle f = dem::h5::create_file(path);
+      dem::io::save_engine_state(f.id(), now);
+      dem::h5::Handle lg = dem::h5::open_group(f.id(), "list");
+      std::vector<std::uint32_t> offsets = now.list.offsets;
+      offsets[at] = value;
+      dem::h5::write(lg.id(), "offsets", offsets);
+    }
+    dem::h5::Handle f = dem::h5::open_file(path, false);
+    try {
+      dem::io::load_engine_state(f.id());
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(load_with(0, 0) == ""); // the control: unchanged offsets load
+  const std::uint32_t big = 0xFFFFFFF0u;
+  CHECK_THAT(load_with(1, big), Catch::Contains("offsets out of order") &&
+                                    Catch::Contains("offsets[1] = 4294967280 > offsets[2] = " +
+                                                    std::to_string(now.list.offsets[2])));
+  CHECK_THAT(load_with(0, 7), Catch::Contains("offsets[0] = 7, expected 0"));
+  std::remove(path.c_str());
 }
 
 TEST_CASE("a rebuild carries every surviving pair's spring and starts new pairs at zero, as the "
