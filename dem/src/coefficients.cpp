@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <iomanip>
 #include <sstream>
 
 #include "chute/common/error.hpp"
@@ -143,6 +144,24 @@ void calibrate(ContactCoefficients& c, ContactType type, double dt, bool tune) {
     c.tangential_source = "beta_0+discrete";
   }
   c.beta_measured = measure_beta(c.kt);
+  // The secant iteration stops after 60 steps or at a flat spot: a target the discrete contact
+  // cannot reach (at this dt, with this damping) is refused, not passed on silently.
+  const std::string sec = type == ContactType::GrainGrain ? "grain" : "wall";
+  const auto check = [&](const char* key, double target, double measured, const char* param,
+                         double value) {
+    if (std::fabs(measured - target) <= kCalibrationTolerance) return;
+    std::ostringstream v, why;
+    v << std::setprecision(10) << target;
+    why << "a target the discrete contact reaches within " << kCalibrationTolerance
+        << "; the calibration ended at " << std::setprecision(10) << measured << " (" << param
+        << " = " << value << ", dt = " << dt
+        << "); change the target or the time step, or set contact.calibrate_discrete = false";
+    throw InputError(out_of_range_message(sec + "." + key, v.str(), why.str()));
+  };
+  if (c.normal_source == "restitution+discrete")
+    check("restitution", c.e_target, c.e_measured, "gamma_n", c.gamma_n);
+  if (c.tangential_source == "beta_0+discrete")
+    check("tangential_restitution", c.beta_target, c.beta_measured, "k_t", c.kt);
 }
 
 } // namespace

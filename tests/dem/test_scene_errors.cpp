@@ -1,5 +1,6 @@
 // Bad scenes are refused before anything runs, with the key, the value and the allowed range.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -167,4 +168,27 @@ TEST_CASE("a cross-section grid of too many cells is refused at parsing, naming 
   CHECK(error_of({"output.field_dy=0.068", "output.field_dz=0.0008"}).empty());
   CHECK_THAT(error_of({"output.field_dy=0.068", "output.field_dz=0.00079"}),
              Contains("output.field_dz"));
+}
+
+TEST_CASE("a discrete calibration that misses its target by more than 1e-6 is refused",
+          "[dem][scene][contacts][sanitize]") {
+  // The control: the paper's targets are met to 1e-6 by the tuned contacts.
+  const auto d = dem::derive_contacts(dem::default_scene());
+  CHECK(std::fabs(d.grain.e_measured - 0.972) <= dem::kCalibrationTolerance);
+  CHECK(std::fabs(d.grain.beta_measured - d.grain.beta_target) <= dem::kCalibrationTolerance);
+  CHECK(std::fabs(d.wall.e_measured - d.wall.e_target) <= dem::kCalibrationTolerance);
+  CHECK(std::fabs(d.wall.beta_measured - d.wall.beta_target) <= dem::kCalibrationTolerance);
+  // A tangential dashpot this strong cannot give beta_0 = 0.9 at any k_t (the secant ended at
+  // k_t = 0, beta = -0.028): it passed silently before.
+  CHECK_THAT(error_of({"grain.gamma_t=200", "grain.tangential_restitution=0.9"}),
+             Contains("grain.tangential_restitution = 0.9 is out of range") &&
+                 Contains("reaches within 1e-06") && Contains("ended at -0.0277") &&
+                 Contains("contact.calibrate_discrete = false"));
+  // e_n = 0.001 at 5 steps per collision: the secant ended at gamma_n = 0, e_n = 0.99999.
+  CHECK_THAT(error_of({"contact.steps_per_collision=5", "wall.restitution=0.001"}),
+             Contains("wall.restitution = 0.001 is out of range") && Contains("gamma_n = 0"));
+  // Untuned, the same scenes are taken as they are (closed forms, O(dt/t_c) off the targets).
+  CHECK(error_of({"grain.gamma_t=200", "grain.tangential_restitution=0.9",
+                  "contact.calibrate_discrete=false"})
+            .empty());
 }

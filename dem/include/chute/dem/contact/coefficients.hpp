@@ -41,10 +41,14 @@ double collision_time(double kn, double gamma_n, double m_eff);
 /// times its impact value (lowest branch). gamma_t as given.
 double kt_from_tangential_restitution(double beta0, double t_c, double m_eff, double gamma_t);
 
+/// How far a tuned e_n or beta_0 may end from its target (absolute).
+inline constexpr double kCalibrationTolerance = 1e-6;
+
 /// Derives both contact types and dt; validates (underdamped, dt <= t_c,min / 5). With
 /// scene.calibrate_discrete the damping and the tangential spring are tuned by simulating
 /// isolated impacts with the run's own integrator and dt, so the measured e_n and beta_0 equal
-/// the targets (the linear model's onset/exit between steps costs O(dt/t_c) otherwise).
+/// the targets (the linear model's onset/exit between steps costs O(dt/t_c) otherwise); a tuned
+/// target missed by more than kCalibrationTolerance is an InputError naming the key.
 DerivedContacts derive_contacts(const Scene& scene);
 
 /// The effective mass for a contact type in this project's units (m = 1).
