@@ -1,5 +1,6 @@
 #include "chute/continuum/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -54,6 +55,83 @@ chute::laws::WallFriction read_friction(const Table& t) {
   return f;
 }
 
+// The keys a calibration file may hold: what calibration_toml (calibration/src/output.cpp)
+// writes, and [rheology], written by hand. Anything else is a misspelling or another tool's file.
+const std::vector<std::string> kTopKeys = {"format",  "format_version", "code_version",
+                                           "created", "command",        "runs"};
+const std::vector<std::string> kFrictionKeys = {
+    "mu_min",        "mu_min_stderr", "fr0",      "fr0_stderr", "mu_sat",
+    "mu_sat_stderr", "mu_sat_fixed",  "chi2_dof", "n_points",   "covariance"};
+const std::vector<std::pair<std::string, std::vector<std::string>>> kTables = {
+    {"friction", kFrictionKeys},
+    {"friction_basal", kFrictionKeys},
+    {"friction_wall", kFrictionKeys},
+    {"scaling",
+     {"alpha", "alpha_stderr", "a", "a_stderr", "b", "b_stderr", "chi2_dof", "n_points"}},
+    {"boundary_velocity",
+     {"alpha", "alpha_stderr", "basal_slope", "basal_slope_stderr", "basal_intercept",
+      "basal_intercept_stderr", "basal_chi2_dof", "basal_n_points", "wall_slope",
+      "wall_slope_stderr", "wall_intercept", "wall_intercept_stderr", "wall_chi2_dof",
+      "wall_n_points"}},
+    {"slip", {"slope", "slope_stderr", "intercept", "intercept_stderr", "chi2_dof", "n_points"}},
+    {"wall_load",
+     {"form", "phi", "c0", "c0_stderr", "c1", "c1_stderr", "p", "p_stderr", "chi2_dof",
+      "n_points"}},
+    {"rheology", {"mu_s", "mu_2", "i0", "shear_rate_reg"}},
+};
+
+std::string join(const std::vector<std::string>& v, const char* open, const char* close) {
+  std::string out;
+  for (const auto& k : v) out += (out.empty() ? "" : ", ") + (open + k + close);
+  return out;
+}
+
+const char* node_kind(const toml::node& n) {
+  switch (n.type()) {
+  case toml::node_type::table:
+    return "a table";
+  case toml::node_type::array:
+    return "an array";
+  case toml::node_type::string:
+    return "a string";
+  case toml::node_type::integer:
+    return "an integer";
+  case toml::node_type::floating_point:
+    return "a number";
+  case toml::node_type::boolean:
+    return "a boolean";
+  default:
+    return "a date or time";
+  }
+}
+
+/// Every key of the file is known and every table is a table: a misspelt [friction_wal] would
+/// otherwise leave the paper's values in place without a word.
+void check_keys(const toml::table& root, const std::string& path) {
+  std::vector<std::string> tables;
+  for (const auto& [name, keys] : kTables) tables.push_back(name);
+  for (const auto& [k, node] : root) {
+    const std::string key(k.str());
+    if (std::find(kTopKeys.begin(), kTopKeys.end(), key) != kTopKeys.end()) continue;
+    auto it =
+        std::find_if(kTables.begin(), kTables.end(), [&](const auto& t) { return t.first == key; });
+    if (it == kTables.end())
+      throw InputError(path + ": unknown " +
+                       (node.is_table() ? "table [" + key + "]" : "key '" + key + "'") +
+                       "; allowed tables: " + join(tables, "[", "]") +
+                       "; allowed keys: " + join(kTopKeys, "", ""));
+    if (!node.is_table())
+      throw InputError(path + ": " + key + " is " + node_kind(node) + "; expected a table [" + key +
+                       "]");
+    for (const auto& [sub, value] : *node.as_table()) {
+      const std::string name(sub.str());
+      if (std::find(it->second.begin(), it->second.end(), name) == it->second.end())
+        throw InputError(path + ": [" + key + "] has an unknown key '" + name +
+                         "'; allowed: " + join(it->second, "", ""));
+    }
+  }
+}
+
 } // namespace
 
 Calibration paper_calibration() {
@@ -96,6 +174,8 @@ Calibration read_calibration(const std::string& path) {
   if (*version > 1 || *version < 1)
     throw InputError(out_of_range_message(path + ": format_version", std::to_string(*version),
                                           "1 (this chute reads version 1)"));
+
+  check_keys(root, path);
 
   Calibration c = paper_calibration();
   c.source = path;

@@ -125,6 +125,35 @@ TEST_CASE("calibration file: bad input names file, key and range", "[continuum][
   CHECK_THROWS_AS(read_calibration(write_tmp("toml.toml", "format = = 3\n")), chute::InputError);
 }
 
+TEST_CASE("calibration file: an unknown table or key, or a table of the wrong type, is refused",
+          "[continuum][calibration][sanitize]") {
+  const std::string head = "format = \"chute-calibration\"\nformat_version = 1\n";
+  // [friction_wal] was ignored: the paper's wall friction (mu_min 0.22) was used without a word.
+  const std::string misspelt = write_tmp("wal.toml", head + "[friction_wal]\nmu_min = 0.3\n"
+                                                            "fr0 = 5\nmu_sat = 0.7\n");
+  CHECK_THROWS_WITH(read_calibration(misspelt),
+                    Catch::Contains(misspelt + ": unknown table [friction_wal]") &&
+                        Catch::Contains("allowed tables: [friction], [friction_basal], "
+                                        "[friction_wall], [scaling]") &&
+                        Catch::Contains("[rheology]"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("top.toml", head + "comment = \"x\"\n")),
+                    Catch::Contains("unknown key 'comment'") &&
+                        Catch::Contains("allowed keys: format, format_version"));
+  // A known table given as a value.
+  CHECK_THROWS_WITH(read_calibration(write_tmp("type.toml", head + "friction = 0.5\n")),
+                    Catch::Contains("friction is a number; expected a table [friction]"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("arr.toml", head + "[[scaling]]\nalpha = 1\n")),
+                    Catch::Contains("scaling is an array; expected a table [scaling]"));
+  // A misspelt key inside a known table.
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("key.toml", head + "[friction]\nmu_min = 0.3\nfr0 = 5\n"
+                                                    "mu_sat = 0.7\nmu_satt = 0.8\n")),
+      Catch::Contains("[friction] has an unknown key 'mu_satt'") &&
+          Catch::Contains("allowed: mu_min, mu_min_stderr, fr0"));
+  // The control: every key calibration_toml writes is accepted (kFull holds them).
+  CHECK_NOTHROW(read_calibration(write_tmp("full2.toml", kFull)));
+}
+
 TEST_CASE("paper calibration carries the paper's constants and its notes",
           "[continuum][calibration]") {
   const Calibration c = load_calibration("paper");
