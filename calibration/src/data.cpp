@@ -4,8 +4,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <sstream>
 
@@ -264,6 +266,19 @@ std::vector<runfile::RunSummary> runs_from_table(const CsvTable& t) {
 // ---------------------------------------------------------------- inputs
 InputSet read_inputs(const std::vector<std::string>& paths, bool include_unsteady) {
   if (paths.empty()) throw InputError("no input files given");
+  // One file given twice would count twice in every fit (and shrink the errors): refused, by
+  // canonical path, so "a.h5", "./a.h5" and a link to it are the same file.
+  std::map<std::string, std::string> seen; // canonical path -> as given
+  for (const auto& path : paths) {
+    std::error_code ec;
+    const std::filesystem::path canon = std::filesystem::weakly_canonical(path, ec);
+    const std::string key = ec ? path : canon.string();
+    const auto [it, fresh] = seen.emplace(key, path);
+    if (!fresh)
+      throw InputError("input '" + path + "' is the same file as input '" + it->second + "' (" +
+                       key + "); each input file may be given once (twice, it would count " +
+                       "twice in the fits)");
+  }
   InputSet in;
   auto take_run = [&](runfile::RunSummary s) {
     if (!s.steady && include_unsteady && s.state != "running" && s.state != "tripped") {

@@ -135,6 +135,28 @@ TEST_CASE("run files: only steady runs are used, others listed with the reason",
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("the same input file given twice is refused, however it is spelt",
+          "[calibration][input][sanitize]") {
+  const auto dir = temp_dir("inputs_twice");
+  const auto paths = write_runs(synthetic_runs(Truth{}, 2, {6}, {25, 35}), dir);
+  REQUIRE(paths.size() == 2);
+  CHECK(read_inputs(paths).runs.size() == 2); // the control: two files, two runs
+  // Given twice, a run counted twice in every fit and shrank the errors by sqrt(2).
+  CHECK_THROWS_WITH(read_inputs({paths[0], paths[1], paths[0]}),
+                    Contains("input '" + paths[0] + "' is the same file as input '" + paths[0]) &&
+                        Contains("each input file may be given once"));
+  const std::string dotted = (dir / "." / std::filesystem::path(paths[1]).filename()).string();
+  CHECK_THROWS_WITH(read_inputs({paths[1], dotted}),
+                    Contains("'" + dotted + "' is the same file as input '" + paths[1]));
+  const auto link = dir / "link.h5";
+  std::filesystem::create_symlink(paths[0], link);
+  CHECK_THROWS_WITH(read_inputs({paths[0], link.string()}), Contains("the same file"));
+  write(dir / "f.csv", "Fr,mu,sigma\n1,0.3,0.01\n");
+  CHECK_THROWS_WITH(read_inputs({(dir / "f.csv").string(), (dir / "f.csv").string()}),
+                    Contains("the same file"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("calibration TOML: the BRIEF's format, parsed back with toml++", "[calibration][toml]") {
   InputSet in;
   in.runs = synthetic_runs(Truth{}, 21);
