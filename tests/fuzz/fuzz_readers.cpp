@@ -322,14 +322,18 @@ void on_fault(int sig, siginfo_t*, void*) {
   void* frames[64];
   const int n = backtrace(frames, 64);
   if (std::getenv("CHUTE_FUZZ_BACKTRACE")) backtrace_symbols_fd(frames, n, 2);
-  for (int k = 1; k < std::min(n, 4); ++k) { // 0: this handler, then the signal frame
+  // The frames: this handler (under a sanitizer, its interceptor first), libc's signal
+  // trampoline, then the faulting function.
+  const auto lib_of = [&](int k) -> const char* {
     Dl_info info{};
-    if (dladdr(frames[k], &info) && info.dli_fname &&
-        std::strstr(info.dli_fname, "libc.so") == nullptr) {
-      if (std::strstr(info.dli_fname, "libhdf5")) _exit(kExitInHdf5);
-      break;
-    }
-  }
+    return dladdr(frames[k], &info) && info.dli_fname ? info.dli_fname : "";
+  };
+  int k = 0;
+  while (k < n && !std::strstr(lib_of(k), "libc.so")) ++k;
+  while (k < n && (std::strstr(lib_of(k), "libc.so") || std::strstr(lib_of(k), "libasan") ||
+                   std::strstr(lib_of(k), "libubsan")))
+    ++k;
+  if (k < n && std::strstr(lib_of(k), "libhdf5")) _exit(kExitInHdf5);
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
