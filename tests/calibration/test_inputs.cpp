@@ -24,7 +24,7 @@ void write(const std::filesystem::path& p, const std::string& text) {
 } // namespace
 
 TEST_CASE("friction CSV: a good table with and without the boundary column",
-          "[calibration][input]") {
+          "[calibration][input][sanitize]") {
   auto pts = friction_csv("# comment\nFr,mu,sigma\n0.5,0.25,0.01\n\n2.0, 0.3 ,0.01\n");
   REQUIRE(pts.size() == 2);
   CHECK(pts[1].mu == 0.3);
@@ -35,7 +35,7 @@ TEST_CASE("friction CSV: a good table with and without the boundary column",
   CHECK(pts[1].boundary == Boundary::wall);
 }
 
-TEST_CASE("friction CSV: each bad input is refused naming the problem", "[calibration][input]") {
+TEST_CASE("friction CSV: each bad input is refused naming the problem", "[calibration][input][sanitize]") {
   using chute::InputError;
   CHECK_THROWS_WITH(friction_csv("Fr,mu\n1,0.3\n"), Contains("missing column 'sigma'"));
   CHECK_THROWS_WITH(friction_csv("Fr,sigma\n1,0.3\n"), Contains("missing column 'mu'"));
@@ -62,7 +62,7 @@ TEST_CASE("friction CSV: each bad input is refused naming the problem", "[calibr
   CHECK_THROWS_WITH(fit_friction(two, o), Contains("more points than parameters"));
 }
 
-TEST_CASE("scaling and runs tables; unknown headers", "[calibration][input]") {
+TEST_CASE("scaling and runs tables; unknown headers", "[calibration][input][sanitize]") {
   auto s = scaling_points_from_table(parse_csv("H,theta_deg,V_L,sigma\n6,30,20,0.5\n", "s.csv"));
   REQUIRE(s.size() == 1);
   CHECK(std::abs(s[0].theta - 30 * 3.14159265358979 / 180) < 1e-12);
@@ -87,7 +87,7 @@ TEST_CASE("scaling and runs tables; unknown headers", "[calibration][input]") {
 }
 
 TEST_CASE("run files: only steady runs are used, others listed with the reason",
-          "[calibration][input]") {
+          "[calibration][input][sanitize]") {
   const auto dir = temp_dir("inputs");
   auto runs = synthetic_runs(Truth{}, 3, {6, 8}, {25, 35});
   runs[1].steady = false;
@@ -157,7 +157,7 @@ TEST_CASE("the same input file given twice is refused, however it is spelt",
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("calibration TOML: the BRIEF's format, parsed back with toml++", "[calibration][toml]") {
+TEST_CASE("calibration TOML: the BRIEF's format, parsed back with toml++", "[calibration][toml][sanitize]") {
   InputSet in;
   in.runs = synthetic_runs(Truth{}, 21);
   ClosureOptions o;

@@ -64,7 +64,7 @@ p = 1.0
 )";
 } // namespace
 
-TEST_CASE("calibration file: every table read", "[continuum][calibration]") {
+TEST_CASE("calibration file: every table read", "[continuum][calibration][sanitize]") {
   const Calibration c = read_calibration(write_tmp("full.toml", kFull));
   CHECK(c.friction_basal.mu_min == 0.2);
   CHECK(c.friction_basal.fr0 == 4.0);
@@ -85,7 +85,7 @@ TEST_CASE("calibration file: every table read", "[continuum][calibration]") {
 }
 
 TEST_CASE("calibration file: absent tables take the documented default and say so",
-          "[continuum][calibration]") {
+          "[continuum][calibration][sanitize]") {
   const Calibration c = read_calibration(write_tmp("min.toml", "format = \"chute-calibration\"\n"
                                                                "format_version = 1\n"
                                                                "[friction]\nmu_min = 0.3\n"
@@ -101,7 +101,7 @@ TEST_CASE("calibration file: absent tables take the documented default and say s
   CHECK_FALSE(has_note(c, "friction:"));
 }
 
-TEST_CASE("calibration file: bad input names file, key and range", "[continuum][calibration]") {
+TEST_CASE("calibration file: bad input names file, key and range", "[continuum][calibration][sanitize]") {
   CHECK_THROWS_WITH(read_calibration("/nonexistent/calib.toml"), Catch::Contains("no such file"));
   CHECK_THROWS_WITH(
       read_calibration(write_tmp("fmt.toml", "format = \"chute-run\"\nformat_version = 1\n")),
@@ -155,7 +155,7 @@ TEST_CASE("calibration file: an unknown table or key, or a table of the wrong ty
 }
 
 TEST_CASE("paper calibration carries the paper's constants and its notes",
-          "[continuum][calibration]") {
+          "[continuum][calibration][sanitize]") {
   const Calibration c = load_calibration("paper");
   CHECK(c.friction_basal.mu_min == 0.22);
   CHECK(c.friction_basal.fr0 == 5.46);

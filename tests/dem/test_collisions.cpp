@@ -10,7 +10,7 @@
 using namespace chute;
 using dem::ContactType;
 
-TEST_CASE("head-on restitution equals the target, independent of impact speed", "[dem][collide]") {
+TEST_CASE("head-on restitution equals the target, independent of impact speed", "[dem][collide][sanitize]") {
   // At dt = t_c/50 the dashpot's jump at contact onset costs O(gamma_n dt) depending on where
   // onset falls between steps (1.3 % at e = 0.5 grain-grain): strongly damped targets need a
   // finer step for 0.5 %, which is what steps_per_collision is for.
@@ -33,7 +33,7 @@ TEST_CASE("head-on restitution equals the target, independent of impact speed", 
 }
 
 TEST_CASE("discrete calibration makes the phase-averaged measured restitution exact",
-          "[dem][collide]") {
+          "[dem][collide][sanitize]") {
   const auto d = dem::derive_contacts(test::scene({}));
   CHECK(std::fabs(d.grain.e_measured - 0.972) < 1e-9);
   CHECK(std::fabs(d.wall.e_measured - 0.8) < 1e-9);
@@ -52,7 +52,7 @@ TEST_CASE("discrete calibration makes the phase-averaged measured restitution ex
 }
 
 TEST_CASE("the linear model's restitution does not depend on speed (same dt, same phase)",
-          "[dem][collide]") {
+          "[dem][collide][sanitize]") {
   const auto d = dem::derive_contacts(test::scene({}));
   const double e1 = dem::simulate_impact(d.wall, ContactType::GrainWall, 0.1, 0, d.dt, 0.3).restitution;
   // Speed x 100 with dt fixed: the linear ODE scales exactly, only round-off differs.
@@ -61,7 +61,7 @@ TEST_CASE("the linear model's restitution does not depend on speed (same dt, sam
 }
 
 TEST_CASE("oblique impacts follow Walton's model at its limits; energy never increases",
-          "[dem][collide]") {
+          "[dem][collide][sanitize]") {
   const auto d = dem::derive_contacts(test::scene({}));
   for (auto type : {ContactType::GrainGrain, ContactType::GrainWall}) {
     const auto& c = type == ContactType::GrainGrain ? d.grain : d.wall;
@@ -90,7 +90,7 @@ TEST_CASE("oblique impacts follow Walton's model at its limits; energy never inc
 }
 
 TEST_CASE("grain-grain and grain-wall coefficients differ: each has its own collision time",
-          "[dem][collide]") {
+          "[dem][collide][sanitize]") {
   const auto d = dem::derive_contacts(test::scene({}));
   // t_c = pi / sqrt(k_n/m_eff - gamma_n^2/4): m_eff = 1/2 grain-grain, 1 grain-wall.
   CHECK(d.grain.m_eff == 0.5);

@@ -48,7 +48,7 @@ Scene chute_scene() {
 }
 } // namespace
 
-TEST_CASE("diag: save/load restarts the averages bit for bit", "[diag]") {
+TEST_CASE("diag: save/load restarts the averages bit for bit", "[diag][sanitize]") {
   const Scene s = chute_scene();
   auto a = small_chute(s);
   Diagnostics da(s);

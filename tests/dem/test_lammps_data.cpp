@@ -47,7 +47,7 @@ Velocities
 
 } // namespace
 
-TEST_CASE("lammps data: a hand-written sphere file is read as documented", "[lammps_data]") {
+TEST_CASE("lammps data: a hand-written sphere file is read as documented", "[lammps_data][sanitize]") {
   const std::string path = temp_path("chute_test_lammps_good.data");
   write_text(path, kGood);
   LammpsBox box;
@@ -73,7 +73,7 @@ TEST_CASE("lammps data: a hand-written sphere file is read as documented", "[lam
   std::remove(path.c_str());
 }
 
-TEST_CASE("lammps data: write then read gives back every number exactly", "[lammps_data]") {
+TEST_CASE("lammps data: write then read gives back every number exactly", "[lammps_data][sanitize]") {
   Particles p;
   for (int i = 0; i < 50; ++i) {
     const double r = 0.5 + 0.01 * i;
@@ -108,7 +108,7 @@ TEST_CASE("lammps data: write then read gives back every number exactly", "[lamm
   std::remove(path.c_str());
 }
 
-TEST_CASE("lammps data: malformed files are refused with line and problem", "[lammps_data]") {
+TEST_CASE("lammps data: malformed files are refused with line and problem", "[lammps_data][sanitize]") {
   const std::string path = temp_path("chute_test_lammps_bad.data");
   struct Case {
     std::string from, to, expect;

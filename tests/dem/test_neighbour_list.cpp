@@ -99,7 +99,7 @@ void add_edge_grains(dem::Particles& p, double L, double W) {
 
 } // namespace
 
-TEST_CASE("the Verlet list is the brute-force list between side walls", "[dem][list]") {
+TEST_CASE("the Verlet list is the brute-force list between side walls", "[dem][list][sanitize]") {
   const double L = 9.0, W = 10.0;
   dem::Particles p = random_bed(700, L, W, 6.0, 0.5, 0.5, 3);
   add_edge_grains(p, L, W);
@@ -107,7 +107,7 @@ TEST_CASE("the Verlet list is the brute-force list between side walls", "[dem][l
 }
 
 TEST_CASE("the Verlet list is the brute-force list, periodic in y and with sizes per grain",
-          "[dem][list]") {
+          "[dem][list][sanitize]") {
   const double L = 8.5, W = 7.3;
   dem::Particles p = random_bed(600, L, W, 5.0, 0.35, 0.7, 5);
   add_edge_grains(p, L, W);
@@ -116,7 +116,7 @@ TEST_CASE("the Verlet list is the brute-force list, periodic in y and with sizes
   check(p, {L, W, true}, 0.2, 1500);
 }
 
-TEST_CASE("the Verlet list is the brute-force list with three cells a period", "[dem][list]") {
+TEST_CASE("the Verlet list is the brute-force list with three cells a period", "[dem][list][sanitize]") {
   // cell 2 r_max + skin = 1.2: L = 3.7 and W = 3.65 give 3 cells each, the fewest the scene
   // allows; every neighbour cell is then also a neighbour through the other side.
   const double L = 3.7, W = 3.65;
@@ -125,7 +125,7 @@ TEST_CASE("the Verlet list is the brute-force list with three cells a period", "
 }
 
 TEST_CASE("the Verlet list is the brute-force list in a wide sparse box (coarsened columns)",
-          "[dem][list]") {
+          "[dem][list][sanitize]") {
   // 2500 x 2500 cells of 1.2 for 300 grains: the list widens its columns to bound the index
   // by the grains; clusters in the corners meet across both seams.
   const double L = 3000.0, W = 3000.0;

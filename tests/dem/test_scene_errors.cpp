@@ -24,7 +24,7 @@ std::string error_of(const std::vector<std::string>& sets) {
 }
 } // namespace
 
-TEST_CASE("the default scene is the paper's and records every key", "[dem][scene]") {
+TEST_CASE("the default scene is the paper's and records every key", "[dem][scene][sanitize]") {
   const auto s = dem::default_scene();
   CHECK(s.length == 20);
   CHECK(s.width == 68);
@@ -39,23 +39,23 @@ TEST_CASE("the default scene is the paper's and records every key", "[dem][scene
   CHECK(again.toml_text == s.toml_text);
 }
 
-TEST_CASE("unknown keys are refused, naming the key and the known ones", "[dem][scene]") {
+TEST_CASE("unknown keys are refused, naming the key and the known ones", "[dem][scene][sanitize]") {
   CHECK_THAT(error_of({"grain.restitutoin=0.9"}), Contains("grain.restitutoin") && Contains("grain.restitution"));
 }
 
-TEST_CASE("unknown keys in a file are refused", "[dem][scene]") {
+TEST_CASE("unknown keys in a file are refused", "[dem][scene][sanitize]") {
   CHECK_THROWS_WITH(dem::parse_scene("[geometry]\nlenght = 3\n", "f.toml"),
                     Contains("unknown key 'geometry.lenght'"));
   CHECK_THROWS_WITH(dem::parse_scene("[lid]\nheight = 3\n", "f.toml"), Contains("unknown section [lid]"));
 }
 
-TEST_CASE("wrong types are refused", "[dem][scene]") {
+TEST_CASE("wrong types are refused", "[dem][scene][sanitize]") {
   CHECK_THAT(error_of({"geometry.length=\"long\""}), Contains("geometry.length") && Contains("wrong type"));
   CHECK_THAT(error_of({"run.seed=1.5"}), Contains("run.seed") && Contains("integer"));
   CHECK_THAT(error_of({"contact.calibrate_discrete=3"}), Contains("true or false"));
 }
 
-TEST_CASE("values out of range are refused with the allowed range", "[dem][scene]") {
+TEST_CASE("values out of range are refused with the allowed range", "[dem][scene][sanitize]") {
   CHECK_THAT(error_of({"grain.restitution=0"}), Contains("grain.restitution = 0") && Contains("(0, 1]"));
   CHECK_THAT(error_of({"wall.restitution=1.5"}), Contains("wall.restitution = 1.5") && Contains("(0, 1]"));
   CHECK_THAT(error_of({"grain.friction=-0.1"}), Contains("grain.friction = -0.1") && Contains("[0, 100]"));
@@ -70,22 +70,22 @@ TEST_CASE("values out of range are refused with the allowed range", "[dem][scene
   CHECK(error_of({"contact.near_skin=0.2"}).empty());
 }
 
-TEST_CASE("a time step above the stability limit is refused", "[dem][scene]") {
+TEST_CASE("a time step above the stability limit is refused", "[dem][scene][sanitize]") {
   CHECK_THAT(error_of({"contact.dt=0.01"}), Contains("contact.dt = 0.01") && Contains("t_c,min/5"));
   CHECK_THAT(error_of({"contact.steps_per_collision=2"}), Contains("contact.steps_per_collision = 2"));
   CHECK(error_of({"contact.dt=1e-4"}).empty());
 }
 
-TEST_CASE("over-damped expert constants are refused", "[dem][scene]") {
+TEST_CASE("over-damped expert constants are refused", "[dem][scene][sanitize]") {
   CHECK_THAT(error_of({"grain.gamma_n=1e6"}), Contains("grain.gamma_n") && Contains("underdamped"));
 }
 
-TEST_CASE("syntax errors name the file, line and column", "[dem][scene]") {
+TEST_CASE("syntax errors name the file, line and column", "[dem][scene][sanitize]") {
   CHECK_THROWS_WITH(dem::parse_scene("[geometry]\nlength = = 3\n", "bad.toml"),
                     Contains("bad.toml:2"));
 }
 
-TEST_CASE("expert keys set the LAMMPS-convention constants directly", "[dem][scene]") {
+TEST_CASE("expert keys set the LAMMPS-convention constants directly", "[dem][scene][sanitize]") {
   const auto d = dem::derive_contacts(dem::default_scene(
       {"grain.kt_over_kn=0.2857142857", "grain.gamma_n=50", "grain.gamma_t=0", "wall.gamma_n=40"}));
   CHECK(d.grain.kt == Approx(2e5 * 0.2857142857));
@@ -97,7 +97,7 @@ TEST_CASE("expert keys set the LAMMPS-convention constants directly", "[dem][sce
 }
 
 TEST_CASE("a seeded mutation fuzzer over scene files finds no crash or unhandled exception",
-          "[dem][scene][fuzz]") {
+          "[dem][scene][fuzz][sanitize]") {
   const std::string base = dem::default_scene_text();
   std::mt19937_64 rng(2026);
   auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };

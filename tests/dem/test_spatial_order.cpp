@@ -97,7 +97,7 @@ TEST_CASE("a fresh bed of more than 2048 grains is numbered by position, a small
 }
 
 TEST_CASE("renumbering keeps every grain's data and every spring, and the run goes on the same",
-          "[dem][order]") {
+          "[dem][order][sanitize]") {
   const dem::Scene s = bed();
   auto sim = make(s);
   sim.run(3000); // flowing: sliding and sticking contacts, grains on the base and the walls
@@ -195,7 +195,7 @@ TEST_CASE("a renumbered run repeats itself, resumed or not, on any number of thr
 }
 
 TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's list",
-          "[dem][order][checkpoint]") {
+          "[dem][order][checkpoint][sanitize]") {
   // Checkpoints written before the force loop ran up through memory list each pair by its
   // lower grain. Such a list, made here by turning today's round entry by entry, must load as
   // the very list it came from: same entries, same springs, bit for bit.
@@ -248,7 +248,7 @@ TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's
 }
 
 TEST_CASE("a checkpoint with one wall spring per grain loads and runs on as the walls' lists",
-          "[dem][order][checkpoint]") {
+          "[dem][order][checkpoint][sanitize]") {
   // Checkpoints written before the walls had lists hold three dense arrays of springs, one per
   // grain and wall. Loaded, the grains with a spring are listed and the first evaluation lists
   // the rest: the run must go on bit for bit as from today's checkpoint.
