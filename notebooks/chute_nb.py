@@ -245,9 +245,14 @@ def regime_marker(regime):
 
 
 def no_data(ax, message):
-    """An empty panel that says what is missing, instead of a crash or a silent gap."""
+    """An empty panel that says what is missing, instead of a crash or a silent gap. The figure
+    remembers it: Figures.save lists its placeholder panels, and Figures.check fails on them when
+    CHUTE_REQUIRE_DATA is set (the tests), so a figure of placeholders never passes for one of
+    data."""
     ax.text(0.5, 0.5, message, ha="center", va="center", transform=ax.transAxes, fontsize=9,
             color="0.4", wrap=True)
+    fig = ax.figure
+    fig._chute_no_data = getattr(fig, "_chute_no_data", []) + [message]
 
 
 def points(ax, idx, x, y, xerr=None, yerr=None, sel=None, marker=None, size=5, colours=None):
@@ -327,16 +332,25 @@ class Figures:
         self.folder = pathlib.Path(folder)
         self.prefix = prefix
         self.written = []
+        self.placeholders = {}  # png -> the messages of its no_data panels
 
     def save(self, fig, name, dpi=120):
         p = self.folder / f"{self.prefix}_{name}.png"
         fig.savefig(p, dpi=dpi, bbox_inches="tight")
+        placeholders = getattr(fig, "_chute_no_data", [])
         plt.close(fig)
         self.written.append(p)
-        print("wrote", p)
+        self.placeholders[p] = placeholders
+        print("wrote", p, f"({len(placeholders)} placeholder panels: {'; '.join(placeholders)})"
+              if placeholders else "")
         return p
 
     def check(self):
         for p in self.written:
             assert p.exists() and p.stat().st_size > 0, f"{p} was not written"
+        empty = {p.name: m for p, m in self.placeholders.items() if m}
         print(f"{len(self.written)} figures:", ", ".join(p.name for p in self.written))
+        print(f"placeholder panels: {sum(len(m) for m in empty.values())}"
+              + "".join(f"\n  {n}: {'; '.join(m)}" for n, m in empty.items()))
+        if os.environ.get("CHUTE_REQUIRE_DATA"):
+            assert not empty, f"figures drawn without their data (CHUTE_REQUIRE_DATA is set): {empty}"

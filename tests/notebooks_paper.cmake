@@ -15,6 +15,7 @@ if(CMAKE_SCRIPT_MODE_FILE)
   set(ENV{CHUTE_FIGURES} ${OUT}/figures)
   set(ENV{MPLBACKEND} Agg)
   set(ENV{PYTHONDONTWRITEBYTECODE} 1) # no __pycache__ next to chute_nb.py in the source tree
+  set(ENV{CHUTE_REQUIRE_DATA} 1)      # a figure of "no data" placeholders fails (chute_nb.py)
   unset(ENV{CHUTE_CALIBRATION})      # the committed figures draw the paper's constants
   unset(ENV{CHUTE_HOLDUP})
   execute_process(COMMAND /usr/bin/python3 -m nbconvert --to notebook --execute
@@ -63,3 +64,19 @@ foreach(_entry ${_paper_notebooks})
                    -P ${CMAKE_CURRENT_LIST_FILE})
   set_tests_properties("notebook: ${_nb}" PROPERTIES LABELS "notebooks;paper" TIMEOUT 900)
 endforeach()
+
+# Data missing: the committed index without the run files it names. The notebooks then draw
+# "no data" placeholder panels (PNGs of 12 kB, which once passed the size check above); with
+# CHUTE_REQUIRE_DATA the figures check refuses them, naming the placeholders.
+if(EXISTS ${_paper_index})
+  set(_nodata ${CMAKE_BINARY_DIR}/notebook_paper_nodata)
+  file(MAKE_DIRECTORY ${_nodata})
+  file(COPY ${_paper_index} DESTINATION ${_nodata})
+  add_test(NAME "notebook: paper_cross_sections fails without its run files"
+           COMMAND ${CMAKE_COMMAND} -DNOTEBOOK=paper_cross_sections -DPNGS=phi,T,vorticity
+                   -DINDEX=${_nodata}/index.csv -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${_nodata}/out
+                   -P ${CMAKE_CURRENT_LIST_FILE})
+  set_tests_properties("notebook: paper_cross_sections fails without its run files" PROPERTIES
+    LABELS "notebooks;paper" TIMEOUT 900
+    PASS_REGULAR_EXPRESSION "figures drawn without their data.*no run file with /fields")
+endif()
