@@ -8,6 +8,7 @@
 #include <map>
 #include <tuple>
 
+#include "chute/common/error.hpp"
 #include "chute/dem/io/checkpoint.hpp"
 #include "chute/dem/io/h5.hpp"
 #include "chute/dem/spatial_order.hpp"
@@ -96,7 +97,7 @@ TEST_CASE("a fresh bed of more than 2048 grains is numbered by position, a small
 }
 
 TEST_CASE("renumbering keeps every grain's data and every spring, and the run goes on the same",
-          "[dem][order]") {
+          "[dem][order][sanitize]") {
   const dem::Scene s = bed();
   auto sim = make(s);
   sim.run(3000); // flowing: sliding and sticking contacts, grains on the base and the walls
@@ -194,7 +195,7 @@ TEST_CASE("a renumbered run repeats itself, resumed or not, on any number of thr
 }
 
 TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's list",
-          "[dem][order][checkpoint]") {
+          "[dem][order][checkpoint][sanitize]") {
   // Checkpoints written before the force loop ran up through memory list each pair by its
   // lower grain. Such a list, made here by turning today's round entry by entry, must load as
   // the very list it came from: same entries, same springs, bit for bit.
@@ -247,7 +248,7 @@ TEST_CASE("a checkpoint whose list is owned by the lower grains loads as today's
 }
 
 TEST_CASE("a checkpoint with one wall spring per grain loads and runs on as the walls' lists",
-          "[dem][order][checkpoint]") {
+          "[dem][order][checkpoint][sanitize]") {
   // Checkpoints written before the walls had lists hold three dense arrays of springs, one per
   // grain and wall. Loaded, the grains with a spring are listed and the first evaluation lists
   // the rest: the run must go on bit for bit as from today's checkpoint.
@@ -291,6 +292,41 @@ TEST_CASE("a checkpoint with one wall spring per grain loads and runs on as the 
   for (int w = 0; w < 3; ++w) CHECK(x.walls().grain[w] == y.walls().grain[w]);
   std::remove(a.c_str());
   std::remove(b.c_str());
+}
+
+TEST_CASE("a checkpoint with neighbour-list offsets out of order is refused before they index",
+          "[dem][order][checkpoint][sanitize]") {
+  // The offsets were checked in the loop that walks the pairs they delimit: a rise past the
+  // number of pairs at grain 0 was walked (out of bounds) before the fall at grain 1 was seen.
+  auto sim = make(bed(1));
+  sim.run(50);
+  const dem::EngineState now = sim.save_state();
+  REQUIRE(now.particles.size() > 3);
+  const std::string path = "test_offsets_order.h5";
+  const auto load_with = [&](std::size_t at, std::uint32_t value) -> std::string {
+    {
+      dem::h5::Handle f = dem::h5::create_file(path);
+      dem::io::save_engine_state(f.id(), now);
+      dem::h5::Handle lg = dem::h5::open_group(f.id(), "list");
+      std::vector<std::uint32_t> offsets = now.list.offsets;
+      offsets[at] = value;
+      dem::h5::write(lg.id(), "offsets", offsets);
+    }
+    dem::h5::Handle f = dem::h5::open_file(path, false);
+    try {
+      dem::io::load_engine_state(f.id());
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(load_with(0, 0) == ""); // the control: unchanged offsets load
+  const std::uint32_t big = 0xFFFFFFF0u;
+  CHECK_THAT(load_with(1, big), Catch::Contains("offsets out of order") &&
+                                    Catch::Contains("offsets[1] = 4294967280 > offsets[2] = " +
+                                                    std::to_string(now.list.offsets[2])));
+  CHECK_THAT(load_with(0, 7), Catch::Contains("offsets[0] = 7, expected 0"));
+  std::remove(path.c_str());
 }
 
 TEST_CASE("a rebuild carries every surviving pair's spring and starts new pairs at zero, as the "
