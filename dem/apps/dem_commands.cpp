@@ -129,6 +129,8 @@ void add_export(CLI::App& dem) {
               "keep the whole (y, z) grid, also the empty rows above the flow");
   c->add_option("--crop-margin", o->crop_margin,
                 "rows kept above the last one with grains, in D (default 1)");
+  c->add_flag("--float32-fields", o->float32_fields,
+              "store the kept cross-section fields as 32-bit floats (half the bytes)");
   c->callback([in, out, o, no_crop] {
     o->crop = !*no_crop;
     const dem::io::ExportReport r = dem::io::export_run(*in, *out, *o);

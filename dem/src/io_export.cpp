@@ -65,7 +65,7 @@ constexpr hsize_t kCompressAbove = 4096;
 /// attributes. The values are the bytes of the source, in the file's own type. Returns whether
 /// every dropped row is a byte copy of the last kept one (true when none is dropped).
 bool write_rows(hid_t from_parent, hid_t to_parent, const std::string& name, hsize_t rows,
-                int level) {
+                int level, bool float32 = false) {
   h5::Handle d(H5Dopen2(from_parent, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (!d) throw InputError("cannot open dataset '" + name + "' while exporting");
   h5::Handle type(H5Dget_type(d.id()), H5Tclose), space(H5Dget_space(d.id()), H5Sclose);
@@ -94,8 +94,10 @@ bool write_rows(hid_t from_parent, hid_t to_parent, const std::string& name, hsi
         H5Pset_deflate(out_dcpl.id(), static_cast<unsigned>(level)) < 0)
       throw RunError("cannot set up the compression of dataset '" + name + "'");
   }
-  h5::Handle o(H5Dcreate2(to_parent, name.c_str(), type.id(), out_space.id(), H5P_DEFAULT,
-                          out_dcpl.id(), H5P_DEFAULT),
+  // 64-bit floats stored as 32-bit ones when asked: HDF5 converts on the write.
+  const bool narrow = float32 && cls == H5T_FLOAT && elem == 8;
+  h5::Handle o(H5Dcreate2(to_parent, name.c_str(), narrow ? H5T_IEEE_F32LE : type.id(),
+                          out_space.id(), H5P_DEFAULT, out_dcpl.id(), H5P_DEFAULT),
                H5Dclose);
   // Rows are the leading index of a row-major array: the kept rows are a prefix of the buffer.
   if (!o ||
@@ -181,6 +183,7 @@ struct FieldPlan {
   double z_max_original = 0;
   std::string crop;             ///< what was done, in words
   bool earlier_lossless = true; ///< an earlier export's crop lost nothing
+  bool float32 = false;         ///< store the kept fields as 32-bit floats
 };
 
 FieldPlan plan_fields(hid_t src, const std::string& in, const ExportOptions& o) {
@@ -312,7 +315,7 @@ bool copy_fields(hid_t from, hid_t to, const FieldPlan& p, int level) {
     if (p.fields.count(name)) {
       if (!p.keep.count(name)) continue;
       // Fields on the grid lose the cropped rows; any other 2-D dataset is written whole.
-      if (!write_rows(from, to, name, shape[0] == p.n_z ? p.n_z_keep : shape[0], level))
+      if (!write_rows(from, to, name, shape[0] == p.n_z ? p.n_z_keep : shape[0], level, p.float32))
         differ.push_back(name);
     } else if (name == "z" && shape.size() == 1) {
       write_rows(from, to, name, p.n_z_keep, level);
@@ -321,6 +324,12 @@ bool copy_fields(hid_t from, hid_t to, const FieldPlan& p, int level) {
     } else if (H5Ocopy(from, name.c_str(), to, name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
       throw RunError("cannot copy /fields/" + name + " while exporting");
     }
+  }
+  {
+    std::string earlier;
+    h5::read_attr(from, "precision", earlier);
+    H5Adelete(to, "precision"); // copied with the group's attributes
+    h5::attr(to, "precision", p.float32 || earlier == "float32" ? "float32" : "float64");
   }
   // The record: the grid of this file and of the run, what is missing and why.
   h5::attr(to, "n_y", static_cast<long long>(p.n_y));
@@ -559,6 +568,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
     h5::Quiet quiet;
     h5::Handle src = h5::open_file(in, false);
     plan = plan_fields(src.id(), in, options); // bad field names fail before anything is written
+    plan.float32 = options.float32_fields;
     h5::Handle dst = h5::create_file(tmp);
     { // attributes live on the root group, not on the file handle
       h5::Handle a = h5::open_group(src.id(), "/"), b = h5::open_group(dst.id(), "/");

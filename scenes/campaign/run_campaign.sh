@@ -163,7 +163,7 @@ PY
 )
     [[ -n $name ]] || continue
     if [[ ! -f $out/$name.h5 || $f -nt $out/$name.h5 ]]; then
-      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite >/dev/null
+      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite --float32-fields >/dev/null
       echo "run_campaign: exported $f -> data/dem/campaign/$name.h5"
     fi
   done

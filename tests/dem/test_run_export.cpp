@@ -499,3 +499,38 @@ TEST_CASE("an export classifies a steady run again and replaces only a label it 
   CHECK_THAT(attribute<std::string>(c, "summary", "regime_classified_by"),
              Catch::StartsWith("run, kept by export"));
 }
+
+TEST_CASE("an export may store the fields as 32-bit floats, and says so",
+          "[dem][run][export][fields]") {
+  const fs::path run = finished_run();
+  const fs::path dir = test::scratch("export_float32");
+  dem::io::ExportOptions o;
+  o.float32_fields = true;
+  const fs::path a = dir / "a.h5", b = dir / "b.h5";
+  dem::io::export_run(run.string(), a.string(), o);
+  dem::io::export_run(a.string(), b.string(), {}); // a re-export keeps the record
+  h5::Quiet q;
+  auto fr = h5::open_file(run.string(), false), fa = h5::open_file(a.string(), false);
+  for (const auto& n : dem::io::default_export_fields()) {
+    INFO(n);
+    h5::Handle d(H5Dopen2(fa.id(), ("fields/" + n).c_str(), H5P_DEFAULT), H5Dclose);
+    h5::Handle t(H5Dget_type(d.id()), H5Tclose);
+    CHECK(H5Tget_class(t.id()) == H5T_FLOAT);
+    CHECK(H5Tget_size(t.id()) == 4);
+    // Each value is the original rounded to float (the grid is cropped: a prefix of rows).
+    const auto orig = h5::read<double>(fr.id(), "fields/" + n);
+    const auto got = h5::read<double>(fa.id(), "fields/" + n);
+    REQUIRE(got.size() <= orig.size());
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      const double want = static_cast<double>(static_cast<float>(orig[i]));
+      off += !(got[i] == want || (std::isnan(got[i]) && std::isnan(want))); // empty cells: NaN
+    }
+    CHECK(off == 0);
+  }
+  // Everything else is kept bit for bit.
+  CHECK(test::bitwise_equal(test::dataset<double>(run, "observables/V_L/value"),
+                            test::dataset<double>(a, "observables/V_L/value")));
+  CHECK(attribute<std::string>(a, "fields", "precision") == "float32");
+  CHECK(attribute<std::string>(b, "fields", "precision") == "float32");
+}

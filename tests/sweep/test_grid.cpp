@@ -213,7 +213,13 @@ TEST_CASE("grid: the campaign grids in scenes/campaign are valid", "[sweep][grid
     INFO(e.path());
     const auto g = sweep::load_grid_file(e.path().string());
     CHECK(sweep::expand(g).size() == g.size());
-    CHECK_FALSE(g.stiffen_ladder.empty());
+    // The grids from rest climb the ladder; the cost and softening grids measure a setting.
+    const std::string stem = e.path().stem().string();
+    if (stem.find('_') == std::string::npos || stem.rfind("H6_seeds", 0) == 0 ||
+        stem.rfind("H6_cont", 0) == 0)
+      CHECK_FALSE(g.stiffen_ladder.empty());
+    else
+      CHECK(g.stiffen_ladder.empty());
     ++n;
   }
   CHECK(n >= 1);

@@ -18,6 +18,9 @@ struct ExportOptions {
   /// `crop_margin` [D] above it (for every kept field and /fields/z alike).
   bool crop = true;
   double crop_margin = 1.0;
+  /// Store the kept cross-section fields as 32-bit floats (7 significant digits, far below the
+  /// fields' statistical errors; half the bytes). Recorded in /fields@precision.
+  bool float32_fields = false;
 };
 
 /// The regime label, classified again at export with this build's criteria (regime.hpp) from the
