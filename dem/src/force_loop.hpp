@@ -93,8 +93,8 @@ struct ThreadWork {
   std::vector<DriftBounds> opened;         ///< per range: the bounds of the drift it opened
   /// Each grain's slab (DriftBounds) at the list's rebuild; empty when the list has no
   /// rebuild positions.
-  std::vector<std::uint8_t> slab;
-  const std::uint8_t* slab_of_grain() const noexcept {
+  std::vector<std::uint16_t> slab;
+  const std::uint16_t* slab_of_grain() const noexcept {
     return slab.empty() ? nullptr : slab.data();
   }
   /// Per range: the evaluation (`epoch`) whose blocks it has finished. Range k's grains are
@@ -337,7 +337,7 @@ struct Drift {
   double dt = 0;
   const Vec3* x0 = nullptr;
   const ThreadWork* near = nullptr;
-  const std::uint8_t* slab = nullptr; ///< each grain's slab at the rebuild (DriftBounds)
+  const std::uint16_t* slab = nullptr; ///< each grain's drift cell at the rebuild (DriftBounds)
   CHUTE_INLINE void apply(Particles& p, std::size_t i, const Vec3& v,
                           DriftBounds& b) const noexcept {
     p.x[i] += dt * v;

@@ -75,6 +75,7 @@ void save_engine_state(hid_t g, const EngineState& s) {
   h5::write(lg.id(), "images", es.data(), {hsize_t(nl.entries.size()), 4}); // sx, sy, kx, ky
   put_vec3(lg.id(), "history", nl.history);
   put_vec3(lg.id(), "x_at_rebuild", nl.x_at_rebuild);
+  h5::attr(lg.id(), "drift_columns", static_cast<long long>(nl.drift_columns));
   // The walls' lists with their springs (wall_list.hpp): grain numbers ascending, one spring
   // each (none without history).
   for (int w = 0; w < 3; ++w) {
@@ -162,6 +163,12 @@ EngineState load_engine_state(hid_t g) {
   // Empty: the list is stale and the next step rebuilds it (a continuation at another skin,
   // checkpointed before its first step).
   nl.x_at_rebuild = get_vec3(lg.id(), "x_at_rebuild", N, true);
+  long long columns = 1; // checkpoints before the cell criterion: one column until a rebuild
+  h5::read_attr(lg.id(), "drift_columns", columns);
+  if (columns < 1 || columns > kDriftColumns)
+    throw InputError("the checkpoint's neighbour list has drift_columns = " +
+                     std::to_string(columns) + "; allowed 1 to " + std::to_string(kDriftColumns));
+  nl.drift_columns = static_cast<int>(columns);
   for (int w = 0; w < 3; ++w) {
     const std::string name = "wall_list_" + std::to_string(w);
     std::vector<std::uint32_t>& grain = s.walls.grain[w];

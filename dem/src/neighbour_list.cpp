@@ -46,20 +46,20 @@ bool NeighbourList::needs_rebuild(const Particles& p, int threads) const noexcep
   // rebuild rate follow the shear, not the speed (LAMMPS's criterion follows the speed).
   const auto disp = [&](long i) { return p.x[i] - x_at_rebuild[i]; };
   if (within_shifted(n, disp, lim2, false, threads)) return false;
-  // A sheared bed: the shift slab by slab (slabs_within), from the same displacements the
+  // A sheared bed: the shift cell by cell (cells_within), from the same displacements the
   // drift's bounds gather (Simulation::step), so its surely-test implies this one.
   const double cell = cell_size(p, skin);
-  std::array<double, kDriftSlabs> lo, hi;
+  std::array<double, kDriftCells> lo, hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
   double yz2 = 0.0;
   for (long i = 0; i < n; ++i) {
     const Vec3 d = disp(i);
-    const int s = drift_slab(x_at_rebuild[i].z, cell);
+    const int s = drift_cell(x_at_rebuild[i].y, x_at_rebuild[i].z, cell, drift_columns);
     lo[s] = std::min(lo[s], d.x), hi[s] = std::max(hi[s], d.x);
     yz2 = std::max(yz2, d.y * d.y + d.z * d.z);
   }
-  return !slabs_within(lo.data(), hi.data(), yz2, 0.5 * skin, 1.0);
+  return !cells_within(lo.data(), hi.data(), yz2, 0.5 * skin, 1.0, drift_columns);
 }
 
 bool NeighbourList::surely_within_skin(double lo, double hi, double yz2) const noexcept {
@@ -152,6 +152,9 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     }
   }
   const double cell = cell_size(p, skin);
+  drift_columns = box.periodic_y
+                      ? 1
+                      : std::clamp(static_cast<int>(std::ceil(box.width / cell)), 1, kDriftColumns);
   CellGrid g;
   g.periodic_y = box.periodic_y;
   g.nx = std::max(1, static_cast<int>(std::floor(box.length / cell)));

@@ -48,14 +48,15 @@ void Simulation::rebuild_list() {
 
 void Simulation::prepare_threads() {
   work_->prepare(state_.list, state_.particles.size(), threads_, scene_.near_skin);
-  // The grains' slabs for the drift's bounds, a list cell high, from the rebuild positions.
+  // The grains' cells for the drift's bounds, a list cell wide, from the rebuild positions.
   const std::vector<Vec3>& x0 = state_.list.x_at_rebuild;
-  std::vector<std::uint8_t>& slab = work_->slab;
+  std::vector<std::uint16_t>& slab = work_->slab;
   if (x0.size() == state_.particles.size()) {
     const double h = NeighbourList::cell_size(state_.particles, state_.list.skin);
     slab.resize(x0.size());
     for (std::size_t i = 0; i < x0.size(); ++i)
-      slab[i] = static_cast<std::uint8_t>(drift_slab(x0[i].z, h));
+      slab[i] =
+          static_cast<std::uint16_t>(drift_cell(x0[i].y, x0[i].z, h, state_.list.drift_columns));
   } else {
     slab.clear();
   }
@@ -126,7 +127,7 @@ void Simulation::step(StepTally* tally, std::vector<ContactRecord>* records, boo
   const bool forced = forced_rebuild_ > 0 && (state_.step + 1) % forced_rebuild_ == 0;
   const bool surely_within =
       bounds && (state_.list.surely_within_skin(b.lo, b.hi, b.yz2) ||
-                 (!work.slab.empty() && slabs_surely_within(b, state_.list.skin)));
+                 (!work.slab.empty() && cells_surely_within(b, state_.list)));
   const bool rebuild =
       forced || (forced_rebuild_ == 0 && !surely_within && state_.list.needs_rebuild(p, nt));
   if (rebuild) rebuild_list();

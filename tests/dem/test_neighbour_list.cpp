@@ -116,7 +116,8 @@ TEST_CASE("the Verlet list is the brute-force list, periodic in y and with sizes
   check(p, {L, W, true}, 0.2, 1500);
 }
 
-TEST_CASE("the Verlet list is the brute-force list with three cells a period", "[dem][list][sanitize]") {
+TEST_CASE("the Verlet list is the brute-force list with three cells a period",
+          "[dem][list][sanitize]") {
   // cell 2 r_max + skin = 1.2: L = 3.7 and W = 3.65 give 3 cells each, the fewest the scene
   // allows; every neighbour cell is then also a neighbour through the other side.
   const double L = 3.7, W = 3.65;
@@ -185,24 +186,25 @@ TEST_CASE("a sheared bed keeps every touching pair listed with fewer rebuilds", 
   CHECK(2 * rebuilds < whole_rebuilds);
 }
 
-// Two rows a slab apart (slabs are a list cell, 1.2 D, high), each moving as a plug, in
-// opposite directions: each slab alone never moves apart, the pair of slabs does, and their
-// grains meet 0.95 D apart in z. A test of each slab alone would miss every such contact.
-TEST_CASE("rows of adjacent slabs sliding past each other are relisted before they touch",
-          "[dem][list]") {
+namespace {
+/// Rows of grain pairs whose members move as plugs in opposite directions along x, each pair
+/// 1.21 D apart at the start (x offset 0.75, (y, z) offset `dyz`): each cell alone never moves
+/// apart, the pair of cells does. Returns the touching pairs missing from the list, summed over
+/// the steps.
+std::size_t missed_in_sliding_rows(dem::Vec3 a, dem::Vec3 dyz, std::size_t& touching) {
   const double L = 9.0, W = 10.0, skin = 0.2, dt = 2e-3;
   const dem::Periodicity box{L, W, false};
   dem::Particles p;
   for (int k = 0; k < 6; ++k) {
-    p.add(2 * k, {1.5 * k, 5.0, 0.7}, 0.5, 1.0);             // slab 0, moving +x
-    p.add(2 * k + 1, {1.5 * k + 0.75, 5.0, 1.65}, 0.5, 1.0); // slab 1, moving -x
+    p.add(2 * k, {a.x + 1.5 * k, a.y, a.z}, 0.5, 1.0);
+    p.add(2 * k + 1, {a.x + 1.5 * k + 0.75, a.y + dyz.y, a.z + dyz.z}, 0.5, 1.0);
     p.v[2 * k] = {1.0, 0.0, 0.0};
     p.v[2 * k + 1] = {-1.0, 0.0, 0.0};
   }
   dem::NeighbourList nl;
   nl.rebuild(p, box, skin, true, 1);
   CHECK(nl.entries.empty()); // 1.21 D apart: nothing within the cut-off 1.2
-  std::size_t touching = 0, missing = 0;
+  std::size_t missing = 0;
   for (int step = 0; step < 600; ++step) {
     for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += dt * p.v[i];
     if (nl.needs_rebuild(p)) nl.rebuild(p, box, skin, true, 1);
@@ -219,6 +221,68 @@ TEST_CASE("rows of adjacent slabs sliding past each other are relisted before th
         missing += !listed;
       }
   }
+  return missing;
+}
+} // namespace
+
+// Cells are a list cell (1.2 D) wide in y and z: rows one cell apart in z, one apart in y, and
+// one apart in both (the corner neighbours) meet 0.95 D apart. A test of each cell alone, or
+// without the corners, would miss such contacts.
+TEST_CASE("rows of neighbouring cells sliding past each other are relisted before they touch",
+          "[dem][list]") {
+  std::size_t touching = 0;
+  CHECK(missed_in_sliding_rows({0, 5.0, 0.7}, {0, 0, 0.95}, touching) == 0); // rows 0 and 1
   CHECK(touching > 500);
+  touching = 0;
+  CHECK(missed_in_sliding_rows({0, 4.3, 3.0}, {0, 0.95, 0}, touching) == 0); // columns 3, 4
+  CHECK(touching > 500);
+  touching = 0;
+  CHECK(missed_in_sliding_rows({0, 1.0, 1.0}, {0, 0.67, 0.67}, touching) == 0); // a corner
+  CHECK(touching > 500);
+  touching = 0;
+  CHECK(missed_in_sliding_rows({0, 1.0, 1.67}, {0, 0.67, -0.67}, touching) == 0); // the other
+  CHECK(touching > 500);
+}
+
+// A confined flow: v_x grows from the side walls to the centre, so one shift for the whole bed,
+// or one per height, sees the walls and the centre move apart.
+TEST_CASE("a bed sheared across its width keeps every touching pair listed with fewer rebuilds",
+          "[dem][list]") {
+  const double L = 9.0, W = 10.0, skin = 0.2, dt = 2e-3;
+  const dem::Periodicity box{L, W, false};
+  dem::Particles p = random_bed(900, L, W, 12.0, 0.5, 0.5, 13);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> g(0.0, 0.3);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.v[i] = {4.0 * std::min(p.x[i].y, W - p.x[i].y) + g(rng), g(rng), g(rng)};
+  dem::Particles q = p;
+  dem::NeighbourList nl, whole;
+  nl.rebuild(p, box, skin, true, 1);
+  whole.rebuild(q, box, skin, true, 1);
+  std::size_t rebuilds = 0, whole_rebuilds = 0, missing = 0, touching = 0;
+  const long n = static_cast<long>(p.size());
+  for (int step = 0; step < 300; ++step) {
+    for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += dt * p.v[i], q.x[i] += dt * q.v[i];
+    if (nl.needs_rebuild(p)) nl.rebuild(p, box, skin, true, 1), ++rebuilds;
+    const auto disp = [&](long i) { return q.x[i] - whole.x_at_rebuild[i]; };
+    if (!dem::within_shifted(n, disp, 0.25 * skin * skin, false, 1))
+      whole.rebuild(q, box, skin, true, 1), ++whole_rebuilds;
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = 0; j < i; ++j) {
+        double dx = p.x[i].x - p.x[j].x;
+        dx -= L * std::round(dx / L);
+        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
+        if (norm2(d) >= 1.0) continue;
+        ++touching;
+        bool listed = false;
+        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
+          listed = nl.entries[e].j == j;
+        missing += !listed;
+      }
+  }
+  INFO("rebuilds " << rebuilds << ", with one shift " << whole_rebuilds);
+  CHECK(nl.drift_columns == 9); // ceil(10 / 1.2)
+  CHECK(touching > 10000);
   CHECK(missing == 0);
+  CHECK(3 * rebuilds < 2 * whole_rebuilds); // 31 and 60 when written
 }

@@ -80,34 +80,51 @@ inline bool surely_within(double lo, double hi, double yz2, double lim) noexcept
   return half * half + yz2 <= (1.0 - 1e-9) * lim * lim;
 }
 
-/// Slabs of the bed for the rebuild criterion (NeighbourList::needs_rebuild): the grains'
-/// heights at the rebuild in slabs one list cell (2 r_max + skin) high, the top slab taking
-/// every grain above. In a sheared flow the base and the surface move apart by far more than
-/// the skin while neighbours barely move relative to each other.
-inline constexpr int kDriftSlabs = 64;
-inline int drift_slab(double z0, double cell) noexcept {
-  const double s = std::floor(z0 / cell);
-  return s <= 0.0 ? 0 : s >= kDriftSlabs - 1 ? kDriftSlabs - 1 : static_cast<int>(s);
+/// Cells of the channel's cross-section for the rebuild criterion (NeighbourList::needs_rebuild):
+/// the grains' (y, z) at the rebuild in squares one list cell (2 r_max + skin) wide, the top row
+/// taking every grain above. In a confined chute the base and the surface, the side walls and
+/// the centre move apart by far more than the skin while neighbours barely move relative to
+/// each other. Periodic in y, or before a list records its columns, one column spans the width.
+inline constexpr int kDriftRows = 32, kDriftColumns = 64, kDriftCells = kDriftRows * kDriftColumns;
+inline int drift_cell(double y0, double z0, double cell, int columns) noexcept {
+  const auto clamp = [](double v, int n) {
+    const double s = std::floor(v);
+    return s <= 0.0 ? 0 : s >= n - 1 ? n - 1 : static_cast<int>(s);
+  };
+  return (columns > 1 ? clamp(y0 / cell, columns) : 0) * kDriftRows + clamp(z0 / cell, kDriftRows);
 }
 
-/// Verlet's criterion slab by slab. A pair that was not listed was more than r_i + r_j + skin
+/// Verlet's criterion cell by cell. A pair that was not listed was more than r_i + r_j + skin
 /// apart at the rebuild; to touch now its grains must have closed in by more than the skin.
 /// While every grain has moved less than skin/2 across the channel (yz2 <= lim^2), grains whose
-/// heights at the rebuild were a cell apart or more cannot touch, and grains closer than a cell
-/// lie in the same or adjacent slabs. For each such slab pair the midrange shift c of their
-/// streamwise ranges [lo, hi] gives |d_i - c| <= lim for both grains (as in surely_within), so
-/// |d_i - d_j| <= skin for every pair that could touch. `margin` < 1 makes the test sufficient
-/// in floating point (surely_within's 1 - 1e-9). True: the list holds.
-inline bool slabs_within(const double* lo, const double* hi, double yz2, double lim,
-                         double margin) noexcept {
-  if (!(yz2 <= margin * lim * lim)) return false;
-  for (int s = 0; s < kDriftSlabs; ++s) {
-    const int t = s + 1 < kDriftSlabs ? s + 1 : s;
-    const double l = std::min(lo[s], lo[t]), h = std::max(hi[s], hi[t]);
-    if (l > h) continue; // both empty
+/// y or z at the rebuild were a cell apart or more cannot touch, and grains closer than a cell
+/// in both lie in the same or neighbouring cells (sides and corners). For each such pair of
+/// cells the midrange shift c of their streamwise ranges [lo, hi] gives |d_i - c| <= lim for both
+/// grains (as in surely_within), so |d_i - d_j| <= skin for every pair that could touch.
+/// `margin` < 1 makes the test sufficient in floating point (surely_within's 1 - 1e-9). True:
+/// the list holds.
+inline bool cells_within(const double* lo, const double* hi, double yz2, double lim, double margin,
+                         int columns) noexcept {
+  const double lim2 = margin * lim * lim;
+  if (!(yz2 <= lim2)) return false;
+  const auto holds = [&](int a, int b) {
+    const double l = std::min(lo[a], lo[b]), h = std::max(hi[a], hi[b]);
+    if (l > h) return true; // both empty
     const double half = 0.5 * (h - l);
-    if (!(half * half + yz2 <= margin * lim * lim)) return false;
-  }
+    return half * half + yz2 <= lim2;
+  };
+  for (int iy = 0; iy < columns; ++iy)
+    for (int iz = 0; iz < kDriftRows; ++iz) {
+      const int c = iy * kDriftRows + iz;
+      if (!holds(c, c)) return false;
+      if (iz + 1 < kDriftRows && !holds(c, c + 1)) return false;
+      if (iy + 1 < columns) {
+        const int r = c + kDriftRows; // the next column: below, beside, above
+        if (!holds(c, r) || (iz > 0 && !holds(c, r - 1)) ||
+            (iz + 1 < kDriftRows && !holds(c, r + 1)))
+          return false;
+      }
+    }
   return true;
 }
 
@@ -130,7 +147,7 @@ public:
   void rebuild(Particles& p, const Periodicity& box, double skin, bool keep_history,
                int threads = 1);
   /// True when the list may miss a pair that touches: some grain moved more than skin/2 from a
-  /// common streamwise shift of all grains, and the slab-by-slab test (slabs_within) fails too.
+  /// common streamwise shift of all grains, and the cell-by-cell test (cells_within) fails too.
   bool needs_rebuild(const Particles& p, int threads = 1) const noexcept;
   /// True when displacements since the last rebuild with streamwise components in [lo, hi] and
   /// transverse squares d_y^2 + d_z^2 <= yz2 cannot make needs_rebuild() true: a sufficient
@@ -146,6 +163,10 @@ public:
   std::vector<Vec3> history; ///< tangential spring per entry (empty when frictionless)
   std::vector<Vec3> x_at_rebuild;
   double skin = 0.2;
+  /// Columns across the width of the rebuild criterion's cells (drift_cell): set at each
+  /// rebuild from the box, 1 when periodic in y. Saved with a checkpoint (a resume decides its
+  /// rebuilds as the run would have).
+  int drift_columns = 1;
   std::uint64_t rebuild_count = 0;
 
 private:

@@ -57,12 +57,12 @@ struct HalfKick;
 /// their own passes; min and max are exact in any order, so any split among threads gives the
 /// same bounds.
 ///
-/// The streamwise range is also kept per slab of the bed (kDriftSlabs, neighbour_list.hpp), for
-/// the slab-by-slab criterion of a sheared flow.
+/// The streamwise range is also kept per cell of the cross-section (drift_cell,
+/// neighbour_list.hpp), for the cell-by-cell criterion of a sheared flow.
 struct DriftBounds {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, yz2 = 0.0;
   double near_lo = lo, near_hi = hi, near_yz2 = 0.0;
-  std::array<double, kDriftSlabs> slab_lo, slab_hi;
+  std::array<double, kDriftCells> slab_lo, slab_hi;
   DriftBounds() noexcept {
     slab_lo.fill(std::numeric_limits<double>::infinity());
     slab_hi.fill(-std::numeric_limits<double>::infinity());
@@ -71,15 +71,16 @@ struct DriftBounds {
     lo = std::min(lo, o.lo), hi = std::max(hi, o.hi), yz2 = std::max(yz2, o.yz2);
     near_lo = std::min(near_lo, o.near_lo), near_hi = std::max(near_hi, o.near_hi);
     near_yz2 = std::max(near_yz2, o.near_yz2);
-    for (int s = 0; s < kDriftSlabs; ++s)
+    for (int s = 0; s < kDriftCells; ++s)
       slab_lo[s] = std::min(slab_lo[s], o.slab_lo[s]),
       slab_hi[s] = std::max(slab_hi[s], o.slab_hi[s]);
   }
 };
 
-/// The slab-by-slab test of NeighbourList::needs_rebuild() from the drift's bounds.
-inline bool slabs_surely_within(const DriftBounds& b, double skin) noexcept {
-  return slabs_within(b.slab_lo.data(), b.slab_hi.data(), b.yz2, 0.5 * skin, 1.0 - 1e-9);
+/// The cell-by-cell test of NeighbourList::needs_rebuild() from the drift's bounds.
+inline bool cells_surely_within(const DriftBounds& b, const NeighbourList& nl) noexcept {
+  return cells_within(b.slab_lo.data(), b.slab_hi.data(), b.yz2, 0.5 * nl.skin, 1.0 - 1e-9,
+                      nl.drift_columns);
 }
 
 class Simulation {
