@@ -80,6 +80,27 @@ dem::Particles random_bed(std::size_t n, double L, double W, double top, double 
   return p;
 }
 
+/// Touching pairs (closer than r_i + r_j, periodic in x with period L) that `nl` does not list,
+/// by brute force; `touching` counts the touching pairs seen.
+std::size_t unlisted_touching(const dem::Particles& p, const dem::NeighbourList& nl, double L,
+                              std::size_t& touching) {
+  std::size_t missing = 0;
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t j = 0; j < i; ++j) {
+      double dx = p.x[i].x - p.x[j].x;
+      dx -= L * std::round(dx / L);
+      const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
+      const double cut = p.r[i] + p.r[j];
+      if (norm2(d) >= cut * cut) continue;
+      ++touching;
+      bool listed = false;
+      for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
+        listed = nl.entries[e].j == j;
+      missing += !listed;
+    }
+  return missing;
+}
+
 /// Grains just outside the box and far above it, each with a partner within reach.
 void add_edge_grains(dem::Particles& p, double L, double W) {
   std::int64_t id = std::int64_t(p.size());
@@ -165,19 +186,7 @@ TEST_CASE("a sheared bed keeps every touching pair listed with fewer rebuilds", 
     const auto disp = [&](long i) { return q.x[i] - whole.x_at_rebuild[i]; };
     if (!dem::within_shifted(n, disp, 0.25 * skin * skin, false, 1))
       whole.rebuild(q, box, skin, true, 1), ++whole_rebuilds;
-    for (std::uint32_t i = 0; i < p.size(); ++i)
-      for (std::uint32_t j = 0; j < i; ++j) {
-        double dx = p.x[i].x - p.x[j].x;
-        dx -= L * std::round(dx / L);
-        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
-        const double cut = p.r[i] + p.r[j];
-        if (norm2(d) >= cut * cut) continue;
-        ++touching;
-        bool listed = false;
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
-          listed = nl.entries[e].j == j;
-        missing += !listed;
-      }
+    missing += unlisted_touching(p, nl, L, touching);
   }
   INFO("rebuilds " << rebuilds << ", with one shift " << whole_rebuilds);
   CHECK(touching > 10000);
@@ -208,18 +217,7 @@ std::size_t missed_in_sliding_rows(dem::Vec3 a, dem::Vec3 dyz, std::size_t& touc
   for (int step = 0; step < 600; ++step) {
     for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += dt * p.v[i];
     if (nl.needs_rebuild(p)) nl.rebuild(p, box, skin, true, 1);
-    for (std::uint32_t i = 0; i < p.size(); ++i)
-      for (std::uint32_t j = 0; j < i; ++j) {
-        double dx = p.x[i].x - p.x[j].x;
-        dx -= L * std::round(dx / L);
-        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
-        if (norm2(d) >= 1.0) continue;
-        ++touching;
-        bool listed = false;
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
-          listed = nl.entries[e].j == j;
-        missing += !listed;
-      }
+    missing += unlisted_touching(p, nl, L, touching);
   }
   return missing;
 }
@@ -267,18 +265,7 @@ TEST_CASE("a bed sheared across its width keeps every touching pair listed with 
     const auto disp = [&](long i) { return q.x[i] - whole.x_at_rebuild[i]; };
     if (!dem::within_shifted(n, disp, 0.25 * skin * skin, false, 1))
       whole.rebuild(q, box, skin, true, 1), ++whole_rebuilds;
-    for (std::uint32_t i = 0; i < p.size(); ++i)
-      for (std::uint32_t j = 0; j < i; ++j) {
-        double dx = p.x[i].x - p.x[j].x;
-        dx -= L * std::round(dx / L);
-        const dem::Vec3 d{dx, p.x[i].y - p.x[j].y, p.x[i].z - p.x[j].z};
-        if (norm2(d) >= 1.0) continue;
-        ++touching;
-        bool listed = false;
-        for (std::uint32_t e = nl.offsets[i]; e < nl.offsets[i + 1] && !listed; ++e)
-          listed = nl.entries[e].j == j;
-        missing += !listed;
-      }
+    missing += unlisted_touching(p, nl, L, touching);
   }
   INFO("rebuilds " << rebuilds << ", with one shift " << whole_rebuilds);
   CHECK(nl.drift_columns == 9); // ceil(10 / 1.2)
