@@ -21,6 +21,10 @@ void add_run_options(CLI::App* c, sweep::SweepOptions& o) {
                 "OpenMP threads of each run, >= 0 (default 0: the scene's run.threads)");
   c->add_flag("--dry-run", o.dry_run, "validate the grid and print the plan; run nothing");
   c->add_flag("--retry-failed", o.retry_failed, "start failed runs again");
+  c->add_option("--only", o.only,
+                "run only these run ids (comma separated), in this order; the others are left "
+                "as they are for a later start")
+      ->delimiter(',');
   c->add_flag("--force", o.force,
               "accept a grid (or base scene) that changed since the sweep directory was made");
   c->add_option("--lock-wait", o.lock_wait_seconds,

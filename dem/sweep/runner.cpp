@@ -493,6 +493,7 @@ private:
   std::vector<std::string> reasons_;
   std::vector<Decision> decisions_;
   std::deque<std::size_t> queue_;
+  std::vector<std::size_t> only_; ///< --only, as run indices in the user's order
   std::size_t to_do_ = 0, started_ = 0;
 };
 
@@ -509,6 +510,25 @@ bool Scheduler::prepare() {
     log("note: " + k + " is set in the base scene and varied; the [vary] values are used");
   paths_.dir = o_.out_dir.empty() ? default_sweep_dir(o_.grid_path) : fs::path(o_.out_dir);
   const std::size_t n = runs_.size();
+  // --only names a run by its id or by the id's number alone (r0007).
+  std::map<std::string, std::size_t> index_of;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string& id = runs_[i].combination.id;
+    index_of[id] = i;
+    index_of[id.substr(0, id.find('_'))] = i;
+  }
+  std::set<std::string> selected;
+  for (const std::string& name : o_.only) {
+    if (!index_of.count(name))
+      throw InputError("--only: no run '" + name + "' in grid '" + o_.grid_path +
+                       "' (its ids are " + runs_.front().combination.id + " ... " +
+                       runs_.back().combination.id +
+                       ", or their numbers alone; `chute sweep run GRID --dry-run` lists them)");
+    const std::string& id = runs_[index_of.at(name)].combination.id;
+    if (!selected.insert(id).second)
+      throw InputError("--only: run '" + id + "' is listed twice");
+    only_.push_back(index_of.at(name));
+  }
 
   // 2. Which runs' scenes differ from those on disk (a changed grid or base). Only the scene
   // counts, not the comment header (which numbers the run among all of them).
@@ -593,6 +613,7 @@ bool Scheduler::prepare() {
   reasons_.assign(n, "");
   decisions_.assign(n, Decision{});
   std::map<Action, std::size_t> counts;
+  std::size_t left_out = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::string& id = runs_[i].combination.id;
     RunView& v = views_[i];
@@ -610,9 +631,18 @@ bool Scheduler::prepare() {
     v.status = d.status;
     actions_[i] = d.action;
     reasons_[i] = d.reason;
+    if (!o_.only.empty() && !selected.count(id)) {
+      if (d.action != Action::Skip) ++left_out;
+      actions_[i] = Action::Skip;
+      reasons_[i] = "not in --only";
+      continue;
+    }
     ++counts[d.action];
-    if (d.action != Action::Skip) queue_.push_back(i);
+    if (d.action != Action::Skip && o_.only.empty()) queue_.push_back(i);
   }
+  // --only: the queue takes the listed order (the user's priority), not the grid's.
+  for (const std::size_t i : only_)
+    if (actions_[i] != Action::Skip) queue_.push_back(i);
   to_do_ = queue_.size();
   std::size_t done = 0, failed = 0;
   for (const auto& v : views_)
@@ -625,6 +655,7 @@ bool Scheduler::prepare() {
   if (!o_.retry_failed && failed)
     plan << ", " << failed << " failed (kept; --retry-failed retries)";
   if (n_busy) plan << ", " << n_busy << " still running elsewhere";
+  if (left_out) plan << ", " << left_out << " left for later (not in --only)";
   if (comm_.size() > 1)
     plan << "; MPI, " << comm_.size() << " ranks x " << o_.workers << " worker"
          << (o_.workers > 1 ? "s" : "");

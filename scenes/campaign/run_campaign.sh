@@ -38,11 +38,16 @@ if [[ ${1:-} == run && -z ${CHUTE_CAMPAIGN_GRIDS:-} ]]; then
 fi
 nice_level=${NICE:-10}
 chute="$state/current/bin/chute"
-stages=("H6:2"
+# GRID=ID+ID+...:N runs only those runs of GRID, in that order (sweep run --only). H6 runs
+# 27 and 40 deg (the paper's figures) and the points not yet in data/ first; its 20 and 25 deg
+# runs are the sources of stage 2; the rest of H6 (already in data/ from a machine whose state
+# was lost) comes last, as repeats.
+stages=("H6=r0007+r0008+r0009+r0010+r0011+r0012+r0000+r0002:2"
         "H6_cost_theta27:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
         "H4:1 | H12:1"
         "H6_seeds:2"
-        "H8:1 | H10:1")
+        "H8:1 | H10:1"
+        "H6:2")
 
 need_binary() {
   [[ -x $chute ]] || { echo "run_campaign: no installed chute at $chute; run '$0 install' first" >&2; exit 2; }
@@ -81,9 +86,11 @@ sources_ready() {
 
 # One lane: its grids one after another. Exit status 143 when stopped.
 run_lane() {
-  local item grid workers rc
+  local item grid workers rc only
   for item in ${1//,/ }; do
     grid=${item%%:*}; workers=${item##*:}
+    only=()
+    if [[ $grid == *=* ]]; then only=(--only "${grid#*=}"); only[1]=${only[1]//+/,}; grid=${grid%%=*}; fi
     if ! sources_ready "$grid"; then
       echo "run_campaign: $(date -u +%FT%TZ) $grid: its sources are not steady yet, passed over"
       continue
@@ -91,7 +98,7 @@ run_lane() {
     echo "run_campaign: $(date -u +%FT%TZ) $grid with $workers worker(s)"
     rc=0
     OMP_NUM_THREADS=1 nice -n "$nice_level" "$chute" sweep run "$here/$grid.toml" \
-      --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force \
+      --out "$state/$grid.sweep" --workers "$workers" --threads 1 --force "${only[@]}" \
       >> "$state/$grid.log" 2>&1 || rc=$?
     # 1: some run failed (kept in the sweep, listed in its log); go on with the campaign.
     # 2: the grid was refused, or another sweep holds its directory: stop, say where to look.
@@ -142,23 +149,39 @@ cmd_status() {
   done
 }
 
-# Exported name: H<holdup>_theta<angle>[_seed<seed>].h5, from the run's own scene.
+# Exported name, from the run's own scene: H<holdup>_theta<angle>[_seed<seed>].h5 for the map's
+# grids (H<n>, H6_seeds), <grid>_<run id>.h5 for the others (cost, softening, continuation). A
+# run of another start than the file already there (a repeat) gets _repeat<k>.
 cmd_export() {
   need_binary
   local out="$repo/data/dem/campaign" f name
   mkdir -p "$out"
   for f in "$state"/*.sweep/runs/r*.h5; do
     [[ $f == *.seg*.h5 ]] && continue
-    name=$(/usr/bin/python3 - "$f" <<'PY'
-import sys, h5py
-f = h5py.File(sys.argv[1], "r")
-s = f["summary"].attrs
-state = s["state"].decode() if isinstance(s["state"], bytes) else s["state"]
-if state not in ("steady", "finished"):
+    name=$(/usr/bin/python3 - "$f" "$out" <<'PY'
+import os, re, sys, h5py
+def text(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+src, out = sys.argv[1], sys.argv[2]
+f = h5py.File(src, "r")
+if text(f["summary"].attrs["state"]) not in ("steady", "finished"):
     sys.exit(0)
+grid = os.path.basename(os.path.dirname(os.path.dirname(src)))[: -len(".sweep")]
 sc = f["scene"].attrs
 seed = int(sc["seed"])
-print("H%g_theta%g%s" % (sc["holdup"], sc["angle_deg"], "" if seed == 1 else "_seed%d" % seed))
+if re.fullmatch(r"H\d+|H\d+_seeds", grid):
+    name = "H%g_theta%g%s" % (sc["holdup"], sc["angle_deg"], "" if seed == 1 else "_seed%d" % seed)
+else:
+    name = "%s_%s" % (grid, os.path.basename(src).split("_")[0])
+start = text(f["provenance"].attrs["start_time"])
+base, k = name, 0
+while os.path.exists(os.path.join(out, name + ".h5")):
+    with h5py.File(os.path.join(out, name + ".h5"), "r") as g:
+        if text(g["provenance"].attrs["start_time"]) == start:
+            break
+    k += 1
+    name = "%s_repeat%d" % (base, k)
+print(name)
 PY
 )
     [[ -n $name ]] || continue

@@ -56,6 +56,24 @@ nothing_written good.sweep
 check "dry run, shorthand" 0 "$chute" sweep good.toml --dry-run
 nothing_written good.sweep
 
+check "--only, unknown id" 2 "$chute" sweep run good.toml --only r0001,r0007
+contains "--only: no run 'r0007'"; contains "r0000_holdup-2 ... r0001_holdup-3"
+nothing_written good.sweep
+check "--only, twice" 2 "$chute" sweep run good.toml --only r0001,r0001_holdup-3
+contains "listed twice"; nothing_written good.sweep
+# --only runs the listed runs, in the listed order, and leaves the others pending.
+printf '%s[vary]\n"geometry.holdup" = [2, 2.5, 3]\n' "$base" > three.toml
+check "--only dry run" 0 "$chute" sweep run three.toml --only r0002,r0000 --dry-run
+contains "2 to start"; contains "1 left for later (not in --only)"; contains "not in --only"
+check "--only run" 0 "$chute" sweep run three.toml --only r0002,r0000 --workers 1
+order=$(grep -o 'start  r000[0-2]' <<< "$out" | tr '\n' ' ')
+[[ $order == "start  r0002 start  r0000 " ]] || { echo "FAIL: --only order: $order"; fail=1; }
+[[ -f three.sweep/runs/r0002_holdup-3.h5 && -f three.sweep/runs/r0000_holdup-2.h5 ]] ||
+  { echo "FAIL: --only did not run r0002 and r0000"; fail=1; }
+[[ ! -e three.sweep/runs/r0001_holdup-2.5.h5 ]] || { echo "FAIL: --only ran r0001"; fail=1; }
+check "--only, later the rest" 0 "$chute" sweep status three.sweep
+contains "2 done"; contains "1 pending"
+
 check "help" 0 "$chute" sweep --help
 contains "run"; contains "status"; contains "index"
 check "run help" 0 "$chute" sweep run --help

@@ -22,6 +22,7 @@ struct SweepOptions {
   int threads = 0;                ///< > 0: each run's OpenMP threads (overrides run.threads)
   bool dry_run = false;           ///< validate and print the plan; write and run nothing
   bool retry_failed = false;      ///< start failed runs again
+  std::vector<std::string> only;  ///< non-empty: run only these ids, in this order
   bool force = false;             ///< accept a grid that changed since the sweep was created
   double lock_wait_seconds = 600; ///< how long to wait for runs an earlier sweep left running
   double poll_seconds = 0.05;     ///< scheduler loop period
