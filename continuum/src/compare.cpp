@@ -33,6 +33,10 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   rc.holdup = run.holdup;
   rc.angle_deg = run.angle_deg;
   rc.width = run.width;
+  auto tolerance = [&](const std::string& key) {
+    const auto it = opt.tolerance_for.find(key);
+    return it == opt.tolerance_for.end() ? opt.tolerance : it->second;
+  };
   const bool usable_unsteady = opt.include_unsteady && (run.state == "finished");
   if (!run.steady && !usable_unsteady) {
     rc.outcome = "skipped";
@@ -44,6 +48,12 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   if (!std::isfinite(run.holdup) || !std::isfinite(run.angle_deg)) {
     rc.outcome = "skipped";
     rc.reason = "the summary has no holdup or angle_deg";
+    return rc;
+  }
+  if (!run.width_recorded) {
+    rc.outcome = "skipped";
+    rc.reason = "the summary records no width (summary@width; NaN there means periodic in y): "
+                "refused rather than compared as a periodic channel";
     return rc;
   }
   if (!run.has("V_L")) {
@@ -78,13 +88,18 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     m.dem_stderr = run.scalars.at(key).stderr_;
     m.model = model;
     m.rel_error = std::abs(model - m.dem) / std::abs(m.dem);
-    m.pass = m.rel_error <= opt.tolerance;
+    m.pass = m.rel_error <= tolerance(key);
     rc.metrics.push_back(m);
   };
   std::string transverse_status; // set when the transverse model has no steady profile
   add("V_L", p.V_L);
   add("V_b", p.V_b);
   add("mu_b", p.mu_b);
+  if (opt.wall_metrics && scene.has_walls()) {
+    add("V_w", p.V_w);
+    add("mu_w", p.mu_w);
+    add("lambda", p.lambda);
+  }
   const auto y = run.profiles.find("y"), vx = run.profiles.find("vx_y");
   if (scene.has_walls() && y != run.profiles.end() && vx != run.profiles.end() &&
       y->second.size() == vx->second.size() && !y->second.empty()) {
@@ -94,7 +109,7 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     m.key = "profile_vx_y";
     if (t.status == Status::steady) {
       m.rel_error = profile_rms_relative(t.y, t.vx_y, y->second, vx->second);
-      m.pass = m.rel_error <= opt.tolerance;
+      m.pass = m.rel_error <= tolerance(m.key);
     } else {
       transverse_status = to_string(t.status);
     }
@@ -107,7 +122,7 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
       rc.reason += (rc.reason.empty() ? "" : ", ") + m.key +
                    (m.key == "profile_vx_y" && !transverse_status.empty()
                         ? ": the transverse model predicts " + transverse_status
-                        : " off by " + json_number(m.rel_error * 100.0) + " %");
+                        : " off by " + json_number(m.rel_error * 100.0, 3) + " %");
     }
   return rc;
 }

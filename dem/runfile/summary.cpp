@@ -105,7 +105,8 @@ RunSummary read_run_summary(const std::string& path) {
   double* fixed[] = {&s.steady_since, &s.duration,       &s.holdup,        &s.angle_deg, &s.length,
                      &s.width,        &s.grain_friction, &s.wall_friction, &s.stiffness};
   for (size_t i = 0; i < std::size(kFixedDoubles); ++i)
-    h5::read_attr(g.id(), kFixedDoubles[i], *fixed[i]);
+    if (h5::read_attr(g.id(), kFixedDoubles[i], *fixed[i]) && fixed[i] == &s.width)
+      s.width_recorded = true;
 
   AttrCollector names;
   hsize_t idx = 0;

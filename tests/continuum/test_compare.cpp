@@ -21,9 +21,13 @@ RunSummary synthetic(const Calibration& c, double h, double a, double w, bool pr
   s.holdup = h;
   s.angle_deg = a;
   s.width = w;
+  s.width_recorded = true;
   s.scalars["V_L"] = {p.V_L, 0.01 * p.V_L};
   s.scalars["V_b"] = {p.V_b, 0.01 * p.V_b};
   s.scalars["mu_b"] = {p.mu_b, 0.005};
+  s.scalars["V_w"] = {p.V_w, 0.01 * p.V_w};
+  s.scalars["mu_w"] = {p.mu_w, 0.005};
+  s.scalars["lambda"] = {p.lambda, 0.005};
   if (profile) {
     const Prediction t = predict_transverse(c, {h, rad(a), w});
     // DEM-like bins: cell centres, not the model's nodes.
@@ -97,6 +101,40 @@ TEST_CASE("compare: non-steady skipped, model runaway fails with the limit",
   CHECK(r.outcome == "fail");
   CHECK(r.model_status == "runaway");
   CHECK(r.reason.find("limiting angle") != std::string::npos);
+}
+
+TEST_CASE("compare: side-wall terms on request, per-metric tolerances", "[continuum][compare]") {
+  const Calibration c = paper_calibration();
+  RunSummary s = synthetic(c, 6.0, 25.0, 68.0, false);
+  CHECK_FALSE(find(compare_run(c, s, {}), "V_w")); // not asked for
+  CompareOptions opt;
+  opt.wall_metrics = true;
+  const RunComparison r = compare_run(c, s, opt);
+  for (const char* k : {"V_w", "mu_w", "lambda"}) {
+    REQUIRE(find(r, k));
+    CHECK(find(r, k)->rel_error < 1e-9);
+  }
+  s.scalars["V_w"].value *= 1.12; // 12 % off: fails at 10 %, passes at 15 %
+  opt.tolerance = 0.10;
+  CHECK(compare_run(c, s, opt).outcome == "fail");
+  opt.tolerance_for["V_w"] = 0.15;
+  const RunComparison ok = compare_run(c, s, opt);
+  CHECK(ok.outcome == "pass");
+  CHECK_THAT(find(ok, "V_w")->rel_error, Catch::Matchers::WithinRel(0.12 / 1.12, 1e-9));
+}
+
+TEST_CASE("compare: a summary without a width is refused, not read as periodic",
+          "[continuum][compare]") {
+  const Calibration c = paper_calibration();
+  RunSummary s = synthetic(c, 6.0, 25.0, 68.0, false);
+  s.width = kNaN;
+  s.width_recorded = false;
+  const RunComparison r = compare_run(c, s, {});
+  CHECK(r.outcome == "skipped");
+  CHECK(r.reason.find("no width") != std::string::npos);
+  s.width_recorded = true; // a recorded NaN is a periodic channel: compared as one
+  RunSummary periodic = synthetic(c, 6.0, 25.0, kNaN, false);
+  CHECK(compare_run(c, periodic, {}).outcome == "pass");
 }
 
 TEST_CASE("profile RMS relative difference", "[continuum][compare]") {

@@ -2,11 +2,13 @@
 /// @file
 /// @brief The fit-and-compare suite: DEM run summaries against model predictions.
 ///
-/// Per steady run: V_L (required), V_b and mu_b (when the run has them) and the transverse
+/// Per steady run: V_L (required), V_b and mu_b (when the run has them; V_w, mu_w and lambda
+/// too with CompareOptions::wall_metrics) and the transverse
 /// profile vx_y(y) (when the run has one and side walls), each with a relative error
 /// |model - DEM| / |DEM| (profile: RMS(model - DEM) / RMS(DEM) at the DEM's y, model linearly
 /// interpolated); a run passes when every error is within the tolerance. Uses only the inline
 /// parts of RunSummary, so this library does not link the HDF5 reader (the CLI reads the files).
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,7 +19,7 @@
 namespace chute::continuum {
 
 struct Metric {
-  std::string key; // V_L, V_b, mu_b, profile_vx_y
+  std::string key; // V_L, V_b, mu_b, [V_w, mu_w, lambda,] profile_vx_y
   double dem = kNaN, dem_stderr = kNaN, model = kNaN, rel_error = kNaN;
   bool pass = false;
 };
@@ -33,6 +35,10 @@ struct RunComparison {
 
 struct CompareOptions {
   double tolerance = 0.25;
+  /// Per-metric tolerances (key as in Metric::key) that replace `tolerance` for that metric.
+  std::map<std::string, double> tolerance_for;
+  /// Also compare the side-wall terms V_w, mu_w and lambda (when the run and the model have them).
+  bool wall_metrics = false;
   bool include_unsteady = false; // compare finished, not-steady runs too (marked in `reason`)
   std::string model = "lumped";  // for V_L, V_b, mu_b; the profile always uses the transverse model
   TransverseOptions transverse;

@@ -37,6 +37,9 @@ struct RunSummary {
   double angle_deg = std::numeric_limits<double>::quiet_NaN();
   double length = std::numeric_limits<double>::quiet_NaN();
   double width = std::numeric_limits<double>::quiet_NaN(); // NaN when periodic in y
+  /// The file records a width (NaN there: periodic). A summary without one is not read as
+  /// periodic: compare refuses it.
+  bool width_recorded = false;
   double grain_friction = std::numeric_limits<double>::quiet_NaN();
   double wall_friction = std::numeric_limits<double>::quiet_NaN();
   double stiffness = std::numeric_limits<double>::quiet_NaN();

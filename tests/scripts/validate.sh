@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# `chute validate` on synthetic runs of known truth: steady states of the reduced model with the
+# paper's closures at H = 4 and 6 (chute predict), written as run summaries. Trained on either
+# holdup, the refitted closures must predict the other to rounding; one run made 30 % too fast
+# must fail alone (the others still pass, exit 1); bad inputs are refused with exit 2.
+set -u
+chute=$(realpath "$1")
+py=/usr/bin/python3
+fail=0
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp"
+check() { # check NAME EXPECTED_RC CMD... ; stdout+stderr in $out
+  local name=$1 want=$2; shift 2
+  out=$("$@" 2>&1); local rc=$?
+  if [[ $rc -ne $want ]]; then echo "FAIL $name: exit $rc, wanted $want: $out"; fail=1; else echo "ok   $name"; fi
+}
+contains() { if [[ "$out" != *"$1"* ]]; then echo "FAIL: output lacks '$1': $out"; fail=1; fi; }
+
+"$chute" predict --calib paper --holdup-grid 4:6:2 --angle-grid-deg 18:26:5 --json > grid.json || exit 1
+$py - grid.json runs <<'PY' || exit 1
+import json, os, sys
+import h5py, numpy as np
+grid = json.load(open(sys.argv[1])); out = sys.argv[2]; os.makedirs(out)
+n = 0
+for p in grid["points"]:
+    assert p["status"] == "steady", p
+    with h5py.File(os.path.join(out, "H%g_theta%g.h5" % (p["holdup"], p["angle_deg"])), "w") as f:
+        f.attrs["chute_format"] = np.bytes_("chute-run")
+        f.attrs["chute_format_version"] = np.int64(1)
+        g = f.create_group("summary")
+        for k, v in {"state": "steady", "regime": "SR"}.items():
+            g.attrs[k] = np.bytes_(v)
+        for k, v in {"steady": 1.0, "holdup": p["holdup"], "angle_deg": p["angle_deg"],
+                     "width": 68.0, "duration": 500.0, "wall_friction": 0.593}.items():
+            g.attrs[k] = float(v)
+        for k in ("V_L", "V_b", "V_w", "Fr_b", "Fr_w", "mu_b", "mu_w", "lambda"):
+            g.attrs[k] = float(p[k])
+            g.attrs[k + "_stderr"] = 1e-3 * abs(float(p[k]))
+        n += 1
+print("wrote", n)
+PY
+
+check "both ways, known truth" 0 "$chute" validate runs/*.h5 --train-holdups 4 -o out
+contains "Trained on H4 (5 runs), predicting H6"; contains "Trained on H6 (5 runs), predicting H4"
+[[ -f out/calibration_train_H4.toml && -f out/calibration_train_H6.toml && -f out/validate.json ]] ||
+  { echo "FAIL: validate wrote no calibration files or JSON"; fail=1; }
+# Every held-out metric of known truth within 0.5 % (the fits see exact values).
+$py - out/validate.json <<'PY' || fail=1
+import json, sys
+v = json.load(open(sys.argv[1]))
+assert len(v["splits"]) == 2
+worst = 0.0
+for s in v["splits"]:
+    assert s["calibration_error"] == "", s["calibration_error"]
+    assert len(s["runs"]) == 5
+    for r in s["runs"]:
+        assert r["verdict"] == "pass" and r["model_status"] == "steady", r
+        for k in ("V_L", "V_b", "V_w", "mu_b", "mu_w", "lambda"):
+            worst = max(worst, r["metrics"][k]["rel_error"])
+assert worst < 5e-3, worst
+print("ok   held-out worst relative error %.2e" % worst)
+PY
+
+$py - runs/H6_theta22.h5 <<'PY'
+import sys, h5py
+with h5py.File(sys.argv[1], "r+") as f:
+    f["summary"].attrs["V_L"] = 1.3 * f["summary"].attrs["V_L"]
+PY
+check "one bad run fails alone" 1 "$chute" validate runs/*.h5 --train-holdups 4 --one-way -o bad
+contains "1 held-out runs or onset angles miss"
+$py - bad/validate.json <<'PY' || fail=1
+import json, sys
+runs = json.load(open(sys.argv[1]))["splits"][0]["runs"]
+bad = [r for r in runs if r["verdict"] != "pass"]
+assert len(runs) == 5 and len(bad) == 1 and bad[0]["angle_deg"] == 22, runs
+assert not bad[0]["metrics"]["V_L"]["pass"] and bad[0]["metrics"]["V_b"]["pass"], bad
+print("ok   only the 30 % run fails, on V_L")
+PY
+
+check "unknown training holdup" 2 "$chute" validate runs/*.h5 --train-holdups 8 -o x
+contains "no run at H = 8"
+check "nothing held out" 2 "$chute" validate runs/*.h5 --train-holdups 4,6 -o x
+contains "nothing is left to predict"
+check "a file twice" 2 "$chute" validate runs/H4_theta18.h5 runs/H4_theta18.h5 runs/H6_theta18.h5 --train-holdups 4 -o x
+contains "given twice"
+$py - runs/H6_theta18.h5 <<'PY'
+import sys, h5py
+with h5py.File(sys.argv[1], "r+") as f:
+    del f["summary"].attrs["width"]
+PY
+check "no width" 2 "$chute" validate runs/*.h5 --train-holdups 4 -o x
+contains "H6_theta18.h5': its summary lacks holdup, angle_deg or width"
+exit $fail
