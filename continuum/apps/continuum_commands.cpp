@@ -186,7 +186,7 @@ void add_compare(CLI::App& app) {
     std::string calib, model = "lumped";
     std::vector<std::string> runs;
     double tolerance = 0.25;
-    bool json = false, include_unsteady = false;
+    bool json = false, include_unsteady = false, spin_up = false;
   };
   auto o = std::make_shared<Opts>();
   auto* c = app.add_subcommand(
@@ -200,6 +200,8 @@ void add_compare(CLI::App& app) {
   c->add_flag("--json", o->json, "print JSON");
   c->add_flag("--include-unsteady", o->include_unsteady,
               "also compare finished runs that never became steady (marked as such)");
+  c->add_flag("--spin-up", o->spin_up,
+              "also compare the spin-up from rest: t50, t90 of V_L(t), lumped model vs the run");
   c->callback([o] {
     if (!(o->tolerance > 0.0 && std::isfinite(o->tolerance)))
       throw InputError(out_of_range_message("--tolerance", num(o->tolerance), "(0, inf)"));
@@ -208,9 +210,14 @@ void add_compare(CLI::App& app) {
     opt.tolerance = o->tolerance;
     opt.model = o->model;
     opt.include_unsteady = o->include_unsteady;
+    opt.spin_up = o->spin_up;
     std::vector<cm::RunComparison> all;
-    for (const auto& path : o->runs)
-      all.push_back(cm::compare_run(calib, runfile::read_run_summary(path), opt));
+    for (const auto& path : o->runs) {
+      runfile::SpinUpSeries series;
+      if (o->spin_up) series = runfile::read_spin_up_series(path);
+      all.push_back(cm::compare_run(calib, runfile::read_run_summary(path), opt,
+                                    o->spin_up ? &series : nullptr));
+    }
     int passed = 0, failed = 0, skipped = 0;
     for (const auto& r : all) {
       if (r.outcome == "pass")
@@ -255,6 +262,7 @@ void add_compare(CLI::App& app) {
                   << ", theta " << cm::json_number(r.angle_deg) << " deg)";
         if (!r.reason.empty()) std::cout << ": " << r.reason;
         std::cout << "\n";
+        for (const auto& n : r.notes) std::cout << "    note: " << n << "\n";
         for (const auto& m : r.metrics)
           std::cout << "    " << m.key << ": DEM " << cm::json_number(m.dem) << " +- "
                     << cm::json_number(m.dem_stderr) << ", model " << cm::json_number(m.model)

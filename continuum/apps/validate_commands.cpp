@@ -33,13 +33,16 @@ namespace fs = std::filesystem;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // The metrics in table order; targets from the options (inf: reported, not judged).
-const char* const kMetrics[] = {"V_L", "V_b", "V_w", "mu_b", "mu_w", "lambda", "profile_vx_y"};
+const char* const kMetrics[] = {"V_L",    "V_b",          "V_w", "mu_b",
+                                "mu_w",   "lambda",       "profile_vx_y",
+                                "t50",    "t90"};
 
 struct Options {
   std::vector<std::string> runs;
   std::vector<double> train_holdups;
   std::string out_dir, model = "lumped";
-  double tol_vl = 0.10, tol_boundary = 0.15, tol_profile = 0.15, onset_deg = 1.0;
+  double tol_vl = 0.10, tol_boundary = 0.15, tol_profile = 0.15, tol_spin_up = 0.20;
+  double onset_deg = 1.0;
   bool one_way = false, json = false;
 };
 
@@ -133,8 +136,10 @@ void run_direction(const Options& o, const std::vector<runfile::RunSummary>& all
   opt.model = o.model;
   opt.wall_metrics = true;
   opt.tolerance = kInf;
-  opt.tolerance_for = {{"V_L", o.tol_vl}, {"V_b", o.tol_boundary}, {"V_w", o.tol_boundary},
-                       {"profile_vx_y", o.tol_profile}};
+  opt.spin_up = true;
+  opt.tolerance_for = {{"V_L", o.tol_vl},           {"V_b", o.tol_boundary},
+                       {"V_w", o.tol_boundary},     {"profile_vx_y", o.tol_profile},
+                       {"t50", o.tol_spin_up},      {"t90", o.tol_spin_up}};
   for (const auto& r : all) {
     if (!in(d.held, r.holdup)) continue;
     HeldOut h;
@@ -157,9 +162,17 @@ void run_direction(const Options& o, const std::vector<runfile::RunSummary>& all
         h.verdict = "fail";
         h.reason = "phase: DEM " + h.dem + ", model " + h.model;
       } else if (h.dem == "steady") {
-        h.cmp = cm::compare_run(calib, r, opt);
+        runfile::SpinUpSeries series;
+        try {
+          series = runfile::read_spin_up_series(r.path);
+        } catch (const std::exception& e) {
+          series.from_rest = false;
+          series.why = e.what();
+        }
+        h.cmp = cm::compare_run(calib, r, opt, &series);
         h.verdict = h.cmp.outcome;
         h.reason = h.cmp.reason;
+        for (const auto& n : h.cmp.notes) h.reason += (h.reason.empty() ? "" : "; ") + n;
       } else {
         h.verdict = "pass";
         h.reason = "phase only (DEM " + h.dem + ")";
@@ -220,6 +233,8 @@ std::string fixed(double v, int digits) {
 void write_markdown(std::ostream& os, const Options& o, const std::vector<Direction>& ds) {
   os << "Model " << o.model << "; targets: V_L " << 100 * o.tol_vl << " %, V_b and V_w "
      << 100 * o.tol_boundary << " %, v_x(y) RMS " << 100 * o.tol_profile
+     << " %, spin-up times t50 and t90 (V_L at 50 and 90 % of steady, from rest) "
+     << 100 * o.tol_spin_up
      << " % (errors in %; ! misses its target; mu_b, mu_w, lambda reported only).\n";
   for (const auto& d : ds) {
     os << "\n### Trained on " << label(d.train) << " (" << d.train_paths.size()
@@ -227,14 +242,15 @@ void write_markdown(std::ostream& os, const Options& o, const std::vector<Direct
     if (!d.calib_error.empty()) os << "No calibration: " << d.calib_error << "\n\n";
     else os << "Calibration: `" << d.calib_path << "`\n\n";
     os << "| run | H | θ (deg) | DEM | model | V_L DEM | V_L model | V_L | V_b | V_w | μ_b | μ_w | "
-          "λ | v_x(y) | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+          "λ | v_x(y) | t50 | t90 | verdict |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& h : d.runs) {
       const cm::Metric* vl = metric(h, "V_L");
       os << "| " << fs::path(h.run.path).filename().string() << " | " << h.run.holdup << " | " << h.run.angle_deg << " | " << h.dem << " | "
          << (h.model.empty() ? "-" : h.model) << " | " << fixed(vl ? vl->dem : cm::kNaN, 2)
          << " | " << fixed(vl ? vl->model : cm::kNaN, 2);
       for (const char* k : kMetrics) os << " | " << pct(metric(h, k));
-      os << " | " << h.verdict << (h.verdict == "pass" ? "" : ": " + h.reason) << " |\n";
+      os << " | " << h.verdict << (h.reason.empty() ? "" : ": " + h.reason) << " |\n";
     }
     if (!d.onsets.empty()) {
       os << "\n| H | DEM onset (deg) | model onset (deg) | within " << o.onset_deg
@@ -257,6 +273,8 @@ std::string write_json(const Options& o, const std::vector<Direction>& ds) {
       .number("V_b", o.tol_boundary)
       .number("V_w", o.tol_boundary)
       .number("profile_vx_y", o.tol_profile)
+      .number("t50", o.tol_spin_up)
+      .number("t90", o.tol_spin_up)
       .number("onset_deg", o.onset_deg)
       .end_object();
   j.begin_array("splits");
@@ -310,6 +328,7 @@ void run_validate(Options& o) {
   positive("--tol-vl", o.tol_vl);
   positive("--tol-boundary", o.tol_boundary);
   positive("--tol-profile", o.tol_profile);
+  positive("--tol-spin-up", o.tol_spin_up);
   positive("--onset-tolerance", o.onset_deg);
   std::set<std::string> seen;
   std::vector<runfile::RunSummary> all;
@@ -390,6 +409,8 @@ void add_validate_commands(CLI::App& app) {
   c->add_option("--tol-boundary", o->tol_boundary, "target for V_b and V_w (default 0.15)");
   c->add_option("--tol-profile", o->tol_profile,
                 "target for the RMS error of v_x(y) relative to the DEM's (default 0.15)");
+  c->add_option("--tol-spin-up", o->tol_spin_up,
+                "target for the times to 50 % and 90 % of the steady V_L from rest (default 0.20)");
   c->add_option("--onset-tolerance", o->onset_deg,
                 "how far (deg) the model's onset angle may lie outside the DEM's bracket "
                 "(default 1)");

@@ -5,6 +5,7 @@
 
 #include "chute/common/error.hpp"
 #include "chute/continuum/lumped.hpp"
+#include "chute/continuum/spin_up.hpp"
 #include "chute/continuum/transverse.hpp"
 
 namespace chute::continuum {
@@ -27,7 +28,7 @@ double profile_rms_relative(const std::vector<double>& ym, const std::vector<dou
 }
 
 RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSummary& run,
-                          const CompareOptions& opt) {
+                          const CompareOptions& opt, const chute::runfile::SpinUpSeries* spin_up) {
   RunComparison rc;
   rc.path = run.path;
   rc.holdup = run.holdup;
@@ -114,6 +115,23 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
       transverse_status = to_string(t.status);
     }
     rc.metrics.push_back(m);
+  }
+  if (opt.spin_up && spin_up && run.steady) {
+    if (!spin_up->from_rest) {
+      rc.notes.push_back("spin-up not compared: " + spin_up->why);
+    } else {
+      const SpinUp model = continuum::spin_up(LumpedModel(calib, scene), opt.lumped, {0.5, 0.9});
+      const double v_dem = run.value("V_L");
+      for (size_t k = 0; k < model.fractions.size(); ++k) {
+        Metric m;
+        m.key = k == 0 ? "t50" : "t90";
+        m.dem = first_crossing(spin_up->time, spin_up->v_l, model.fractions[k] * v_dem);
+        m.model = model.t_reach[k];
+        m.rel_error = std::abs(m.model - m.dem) / std::abs(m.dem);
+        m.pass = m.rel_error <= tolerance(m.key);
+        rc.metrics.push_back(m);
+      }
+    }
   }
   rc.outcome = "pass";
   for (const auto& m : rc.metrics)

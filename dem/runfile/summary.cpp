@@ -2,6 +2,10 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include "chute/common/error.hpp"
 #include "chute/dem/io/h5.hpp"
 
@@ -136,6 +140,64 @@ RunSummary read_run_summary(const std::string& path) {
       s.profiles[name] = h5::read<double>(p.id(), name, nullptr, 1); // names file and profile
     }
   }
+  return s;
+}
+
+SpinUpSeries read_spin_up_series(const std::string& path) {
+  h5::Quiet quiet;
+  const h5::Handle f = h5::open_file(path, false);
+  auto series = [&](hid_t g, const std::string& t, const std::string& v, const std::string& what) {
+    std::pair<std::vector<double>, std::vector<double>> out{h5::read<double>(g, t, nullptr, 1),
+                                                            h5::read<double>(g, v, nullptr, 1)};
+    if (out.first.size() != out.second.size())
+      throw InputError("'" + path + "': " + what + " has " + std::to_string(out.first.size()) +
+                       " times and " + std::to_string(out.second.size()) +
+                       " values (damaged file)");
+    return out;
+  };
+  SpinUpSeries s;
+  double angle = std::numeric_limits<double>::quiet_NaN(), offset = 0.0;
+  if (h5::exists(f.id(), "summary")) h5::read_attr(h5::open_group(f.id(), "summary").id(), "angle_deg", angle);
+  if (h5::exists(f.id(), "initial") &&
+      !h5::read_attr(h5::open_group(f.id(), "initial").id(), "time_offset", offset))
+    throw InputError("'" + path + "': /initial has no time_offset (damaged run file)");
+  if (h5::exists(f.id(), "initial")) {
+    if (!h5::exists(f.id(), "history")) {
+      s.from_rest = false;
+      s.why = "a continuation without /history (export it with chute dem export)";
+    } else {
+      const h5::Handle hg = h5::open_group(f.id(), "history");
+      long long n = 0;
+      h5::read_attr(hg.id(), "sources", n);
+      std::string missing;
+      h5::read_attr(hg.id(), "missing", missing);
+      if (!missing.empty()) s.from_rest = false, s.why = "a source of its chain is missing: " + missing;
+      // source1 is the nearest source, sourceN the one started from rest: walk back to front.
+      for (long long k = std::min<long long>(n, 1000); k >= 1 && s.from_rest; --k) {
+        const std::string name = "source" + std::to_string(k);
+        if (!h5::exists(hg.id(), name + "/time")) {
+          s.from_rest = false, s.why = "/history/" + name + " has no V_L series";
+          break;
+        }
+        const h5::Handle g = h5::open_group(hg.id(), name);
+        double a = angle, t0 = 0.0, until = std::numeric_limits<double>::infinity();
+        h5::read_attr(g.id(), "angle_deg", a);
+        h5::read_attr(g.id(), "time_offset", t0);
+        h5::read_attr(g.id(), "continued_at", until);
+        if (std::isfinite(angle) && std::abs(a - angle) > 1e-9) {
+          s.from_rest = false;
+          s.why = "its chain starts at another angle (" + std::to_string(a) + " deg)";
+          break;
+        }
+        const auto [t, v] = series(g.id(), "time", "V_L", "/history/" + name);
+        for (size_t i = 0; i < t.size() && t[i] <= until; ++i)
+          s.time.push_back(t0 + t[i]), s.v_l.push_back(v[i]);
+      }
+    }
+  }
+  const auto [t, v] = series(f.id(), "observables/V_L/time", "observables/V_L/value", "/observables/V_L");
+  for (size_t i = 0; i < t.size(); ++i) s.time.push_back(offset + t[i]), s.v_l.push_back(v[i]);
+  if (!s.from_rest) s.time.clear(), s.v_l.clear();
   return s;
 }
 

@@ -78,6 +78,37 @@ assert not bad[0]["metrics"]["V_L"]["pass"] and bad[0]["metrics"]["V_b"]["pass"]
 print("ok   only the 30 % run fails, on V_L")
 PY
 
+# The DEM's spin-up through a continuation chain: V_L = t from rest to the steady 10, the first
+# 6 time units in /history/source1 (whose later samples, after the continuation, are ignored),
+# the rest in the run on the chain's clock (/initial@time_offset = 6): t50 = 5, t90 = 9.
+cp runs/H6_theta22.h5 chain.h5
+$py - chain.h5 <<'PY' || exit 1
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    f["summary"].attrs["V_L"] = 10.0
+    t = np.arange(0.0, 10.01, 0.5)
+    f.create_dataset("observables/V_L/time", data=t)
+    f.create_dataset("observables/V_L/value", data=np.minimum(6.0 + t, 10.0))
+    f.create_group("initial").attrs["time_offset"] = 6.0
+    h = f.create_group("history")
+    h.attrs["sources"] = np.int64(1)
+    h.attrs["missing"] = np.bytes_("")
+    g = h.create_group("source1")
+    g.attrs["angle_deg"] = 22.0
+    g.attrs["time_offset"] = 0.0
+    g.attrs["continued_at"] = 6.0
+    ts = np.arange(0.0, 12.01, 0.5)
+    g.create_dataset("time", data=ts)
+    g.create_dataset("V_L", data=np.where(ts <= 6.0, ts, 100.0))
+PY
+"$chute" compare --calib paper chain.h5 --spin-up --json > chain.json 2> /dev/null
+$py - chain.json <<'PY' || fail=1
+import json, sys
+m = json.load(open(sys.argv[1]))["runs"][0]["metrics"]
+assert abs(m["t50"]["dem"] - 5.0) < 1e-9 and abs(m["t90"]["dem"] - 9.0) < 1e-9, m
+print("ok   DEM t50 = 5, t90 = 9 through /history")
+PY
+
 check "unknown training holdup" 2 "$chute" validate runs/*.h5 --train-holdups 8 -o x
 contains "no run at H = 8"
 check "nothing held out" 2 "$chute" validate runs/*.h5 --train-holdups 4,6 -o x

@@ -19,7 +19,7 @@
 namespace chute::continuum {
 
 struct Metric {
-  std::string key; // V_L, V_b, mu_b, [V_w, mu_w, lambda,] profile_vx_y
+  std::string key; // V_L, V_b, mu_b, [V_w, mu_w, lambda,] profile_vx_y, [t50, t90]
   double dem = kNaN, dem_stderr = kNaN, model = kNaN, rel_error = kNaN;
   bool pass = false;
 };
@@ -31,6 +31,7 @@ struct RunComparison {
   double holdup = kNaN, angle_deg = kNaN, width = kNaN;
   std::string model_status;
   std::vector<Metric> metrics;
+  std::vector<std::string> notes; // what was not compared and why (not a failure)
 };
 
 struct CompareOptions {
@@ -39,6 +40,9 @@ struct CompareOptions {
   std::map<std::string, double> tolerance_for;
   /// Also compare the side-wall terms V_w, mu_w and lambda (when the run and the model have them).
   bool wall_metrics = false;
+  /// Also compare the spin-up from rest (metrics t50, t90: the first time V_L reaches 50 % and
+  /// 90 % of its steady value), the lumped model against the run's V_L(t), when one is given.
+  bool spin_up = false;
   bool include_unsteady = false; // compare finished, not-steady runs too (marked in `reason`)
   std::string model = "lumped";  // for V_L, V_b, mu_b; the profile always uses the transverse model
   TransverseOptions transverse;
@@ -46,7 +50,8 @@ struct CompareOptions {
 };
 
 RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSummary& run,
-                          const CompareOptions& opt);
+                          const CompareOptions& opt,
+                          const chute::runfile::SpinUpSeries* spin_up = nullptr);
 
 /// RMS(model - dem) / RMS(dem) with the model profile interpolated at the DEM's y.
 double profile_rms_relative(const std::vector<double>& y_model, const std::vector<double>& v_model,

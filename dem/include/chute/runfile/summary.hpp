@@ -61,6 +61,18 @@ struct RunSummary {
 /// for a missing file, a file that is not a chute run, a newer format version or a damaged file.
 RunSummary read_run_summary(const std::string& path);
 
+/// V_L(t) since the flow started from rest: the run's /observables/V_L on the clock of the chain
+/// (its /initial@time_offset), preceded, for a continuation, by the parts of its sources that
+/// `chute dem export` copied to /history (each up to where the next continued). `from_rest` is
+/// false, with `why`, when a source ran at another angle or a source's series is missing.
+struct SpinUpSeries {
+  std::vector<double> time, v_l;
+  bool from_rest = true;
+  std::string why;
+};
+/// Throws chute::InputError naming the file for a missing or damaged series.
+SpinUpSeries read_spin_up_series(const std::string& path);
+
 /// Writes (replaces) /summary in an open HDF5 file (hid_t passed as int64 to keep HDF5 out of
 /// this header).
 void write_run_summary(long long file_id, const RunSummary& summary);
