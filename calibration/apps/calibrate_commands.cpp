@@ -42,6 +42,7 @@ struct ScalingArgs : CommonArgs {
 struct ClosureArgs : FrictionArgs {
   bool allow_partial = false;
   double slip_min_fr = 2.0;
+  std::string wall_load = "direct";
 };
 
 double parse_number(const std::string& key, const std::string& text, const std::string& allowed) {
@@ -274,6 +275,7 @@ void run_closures(const ClosureArgs& a) {
   if (!a.start.empty()) opt.friction.start = a.start;
   opt.slip_min_fr = a.slip_min_fr;
   opt.wall_load.fit = fit_options(a);
+  opt.wall_load.route = a.wall_load;
   Closures c = fit_closures(in, opt);
 
   struct Item {
@@ -395,6 +397,11 @@ void add_calibrate_commands(CLI::App& app) {
       ->delimiter(',');
   cl->add_option("--slip-min-fr", ca->slip_min_fr,
                  "leave runs with Fr_b below this out of the slip fit")
+      ->capture_default_str();
+  cl->add_option("--wall-load", ca->wall_load,
+                 "direct: fit lambda/lambda_h = c0 + c1 Fr^p to lambda; moment: K from "
+                 "lambda = 2 K z_cm/W and the expansion from z_cm (docs/calibration.md)")
+      ->check(CLI::IsMember({"direct", "moment"}))
       ->capture_default_str();
   cl->add_flag("--allow-partial", ca->allow_partial,
                "write the file even if some fits (not mu(Fr)) are unusable, without them");

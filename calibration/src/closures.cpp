@@ -204,6 +204,99 @@ FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const Wall
   return expand_wall_load(best, best_p, opt.phi);
 }
 
+namespace {
+// e = a Fr^p - data (the flow's expansion, 2 phi z_cm / H - 1).
+class ExpansionResidual final : public Residual {
+public:
+  ExpansionResidual(std::vector<double> fr, std::vector<double> e)
+      : fr_(std::move(fr)), e_(std::move(e)) {}
+  std::size_t n() const override { return fr_.size(); }
+  std::size_t p() const override { return 2; }
+  std::vector<std::string> names() const override { return {"a", "p"}; }
+  void evaluate(const double* c, double* f) const noexcept override {
+    for (std::size_t i = 0; i < fr_.size(); ++i) f[i] = c[0] * std::pow(fr_[i], c[1]) - e_[i];
+  }
+  void jacobian(const double* c, double* jac) const noexcept override {
+    for (std::size_t i = 0; i < fr_.size(); ++i) {
+      const double q = std::pow(fr_[i], c[1]);
+      jac[i * 2] = q;
+      jac[i * 2 + 1] = c[0] * q * std::log(fr_[i]);
+    }
+  }
+  double identifiability_scale(std::size_t j, const double* c) const noexcept override {
+    return j == 0 ? std::abs(c[0]) : std::max(std::abs(c[1]), 0.5);
+  }
+
+private:
+  std::vector<double> fr_, e_;
+};
+} // namespace
+
+FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
+                               const WallLoadOptions& opt, std::vector<SkippedInput>& skipped) {
+  std::vector<double> fr, k, sk, e, se;
+  for (const auto& s : runs) {
+    if (!has_with_error(s, "lambda") || !has_with_error(s, "z_cm") || !s.has("V_L") ||
+        !(s.width > 0.0) || !(s.holdup > 0.0) || !(s.value("z_cm") > 0.0)) {
+      skipped.push_back({s.path, "wall load (moment): needs lambda and z_cm with positive "
+                                 "standard errors, V_L, holdup and a finite width"});
+      continue;
+    }
+    const double f = laws::froude(s.value("V_L"), s.holdup, s.angle_deg * kDeg);
+    if (!(f > 0.0)) {
+      skipped.push_back({s.path, "wall load (moment): Fr = " + fmt(f) + " (must be > 0)"});
+      continue;
+    }
+    const double lam = s.value("lambda"), z = s.value("z_cm");
+    const double rl = s.stderr_of("lambda") / lam, rz = s.stderr_of("z_cm") / z;
+    fr.push_back(f);
+    k.push_back(lam * s.width / (2.0 * z)); // lambda = 2 K z_cm / W
+    sk.push_back(k.back() * std::sqrt(rl * rl + rz * rz));
+    e.push_back(2.0 * opt.phi * z / s.holdup - 1.0);
+    se.push_back(2.0 * opt.phi * s.stderr_of("z_cm") / s.holdup);
+  }
+  if (fr.size() <= 2)
+    throw InputError("wall load (moment): needs at least 3 runs with lambda, z_cm and a finite "
+                     "width; got " + std::to_string(fr.size()) +
+                     " (z_cm comes with chute dem export)");
+  // K: the weighted mean (a line of zero slope); its chi2/dof says whether one K fits all.
+  std::vector<double> ones(fr.size(), 1.0);
+  double sw = 0, swk = 0, chi2 = 0;
+  for (std::size_t i = 0; i < k.size(); ++i) sw += 1 / (sk[i] * sk[i]), swk += k[i] / (sk[i] * sk[i]);
+  const double kk = swk / sw;
+  for (std::size_t i = 0; i < k.size(); ++i) chi2 += (k[i] - kk) * (k[i] - kk) / (sk[i] * sk[i]);
+  const double k_dof = chi2 / double(k.size() - 1);
+  // Scatter beyond the errors (a K that varies a little from run to run) widens its error.
+  const double k_err = std::sqrt(std::max(1.0, k_dof) / sw);
+
+  ExpansionResidual res(fr, e);
+  NlinearFit fit(res, se, opt.fit);
+  FitResult x = fit.solve({0.01, 1.5});
+  FitResult r = x;
+  r.model = "lambda/lambda_h = K (1 + a Fr^p): K from lambda W / (2 z_cm), a and p from "
+            "2 phi z_cm / H - 1 (moment route)";
+  if (!x.ok()) {
+    r.problems.insert(r.problems.begin(), "the expansion fit 2 phi z_cm/H - 1 = a Fr^p failed");
+    return r; // (a, p) as fitted: not usable, not written
+  }
+  const double a = x.value("a"), p = x.value("p");
+  const double va = x.cov("a", "a"), vp = x.cov("p", "p"), vap = x.cov("a", "p");
+  // (c0, c1, p) = (K, K a, p), K independent of (a, p): the covariance by propagation.
+  const double vk = k_err * k_err;
+  r.params = {{"c0", kk, k_err, false},
+              {"c1", kk * a, std::sqrt(a * a * vk + kk * kk * va), false},
+              {"p", p, std::sqrt(vp), false}};
+  r.covariance = {vk,     a * vk,               0.0,
+                  a * vk, a * a * vk + kk * kk * va, kk * vap,
+                  0.0,    kk * vap,             vp};
+  r.warnings.push_back("K = " + fmt(kk) + " +- " + fmt(k_err) + " over " +
+                       std::to_string(k.size()) + " runs, chi2/dof of one K = " + fmt(k_dof) +
+                       "; expansion a = " + fmt(a) + " +- " + fmt(std::sqrt(va)) + ", p = " +
+                       fmt(p) + " +- " + fmt(std::sqrt(vp)) + " (chi2/dof " + fmt(x.chi2_dof) +
+                       ")");
+  return expand_wall_load(r, p, opt.phi);
+}
+
 // ---------------------------------------------------------------- everything
 Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
   Closures c;
@@ -290,7 +383,12 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
   attempt(
       "slip relation", [&] { return fit_slip(in.runs, opt.slip_min_fr, notes_skipped); }, c.slip);
   attempt(
-      "wall load", [&] { return fit_wall_load(in.runs, opt.wall_load, notes_skipped); },
+      "wall load",
+      [&] {
+        return opt.wall_load.route == "moment"
+                   ? fit_wall_load_moment(in.runs, opt.wall_load, notes_skipped)
+                   : fit_wall_load(in.runs, opt.wall_load, notes_skipped);
+      },
       c.wall_load);
   c.skipped.insert(c.skipped.end(), notes_skipped.begin(), notes_skipped.end());
   return c;

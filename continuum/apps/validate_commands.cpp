@@ -40,7 +40,7 @@ const char* const kMetrics[] = {"V_L",    "V_b",          "V_w", "mu_b",
 struct Options {
   std::vector<std::string> runs;
   std::vector<double> train_holdups;
-  std::string out_dir, model = "lumped";
+  std::string out_dir, model = "lumped", wall_load = "direct";
   double tol_vl = 0.10, tol_boundary = 0.15, tol_profile = 0.15, tol_spin_up = 0.20;
   double onset_deg = 1.0;
   bool one_way = false, json = false;
@@ -120,6 +120,7 @@ void run_direction(const Options& o, const std::vector<runfile::RunSummary>& all
     cal::ClosureOptions copt;
     const double wf = cal::common_wall_friction(inputs.runs);
     copt.friction.mu_sat = std::isfinite(wf) ? wf : cal::paper::mu_sat;
+    copt.wall_load.route = o.wall_load;
     const cal::Closures c = cal::fit_closures(inputs, copt);
     if (!c.friction || !c.friction->ok())
       throw RunError("the mu(Fr) fit on " + label(d.train) + " is not usable (" +
@@ -231,7 +232,7 @@ std::string fixed(double v, int digits) {
 
 // One Markdown table per direction (also what the terminal shows): errors in %, "!" past target.
 void write_markdown(std::ostream& os, const Options& o, const std::vector<Direction>& ds) {
-  os << "Model " << o.model << "; targets: V_L " << 100 * o.tol_vl << " %, V_b and V_w "
+  os << "Model " << o.model << ", wall load calibrated " << o.wall_load << "; targets: V_L " << 100 * o.tol_vl << " %, V_b and V_w "
      << 100 * o.tol_boundary << " %, v_x(y) RMS " << 100 * o.tol_profile
      << " %, spin-up times t50 and t90 (V_L at 50 and 90 % of steady, from rest) "
      << 100 * o.tol_spin_up
@@ -267,7 +268,7 @@ void write_markdown(std::ostream& os, const Options& o, const std::vector<Direct
 
 std::string write_json(const Options& o, const std::vector<Direction>& ds) {
   cal::Json j;
-  j.begin_object().string("model", o.model);
+  j.begin_object().string("model", o.model).string("wall_load", o.wall_load);
   j.begin_object("targets")
       .number("V_L", o.tol_vl)
       .number("V_b", o.tol_boundary)
@@ -405,6 +406,10 @@ void add_validate_commands(CLI::App& app) {
   c->add_option("--model", o->model, "lumped (default) or transverse for V_L, V_b, mu_b")
       ->check(CLI::IsMember({"lumped", "transverse"}));
   c->add_flag("--one-way", o->one_way, "only the given split, not also its reverse");
+  c->add_option("--wall-load", o->wall_load,
+                "how the wall-load closure is calibrated: direct or moment (as calibrate "
+                "closures)")
+      ->check(CLI::IsMember({"direct", "moment"}));
   c->add_option("--tol-vl", o->tol_vl, "target for V_L (relative, default 0.10)");
   c->add_option("--tol-boundary", o->tol_boundary, "target for V_b and V_w (default 0.15)");
   c->add_option("--tol-profile", o->tol_profile,

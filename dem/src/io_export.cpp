@@ -523,6 +523,42 @@ RegimeCheck classify_again(hid_t file) {
   return c;
 }
 
+/// z_cm, the grains' mean height over the averaging window, with a batch-means standard error
+/// (10 batches): the first moment of the weight that loads the side walls (lambda = 2 K z_cm / W,
+/// docs/diagnostics.md). From /observables/mean_height and /run@average_start, average_end, so
+/// runs made before the scalar existed get it too. Written only when absent and computable.
+void write_centre_of_mass(hid_t src, hid_t dst) {
+  h5::Handle sg = h5::open_group(dst, "summary");
+  double have = 0, t0 = 0, t1 = 0;
+  if (h5::read_attr(sg.id(), "z_cm", have) || !h5::exists(src, "run") ||
+      !h5::exists(src, "observables/mean_height/time"))
+    return;
+  h5::Handle rg = h5::open_group(src, "run");
+  if (!h5::read_attr(rg.id(), "average_start", t0) || !h5::read_attr(rg.id(), "average_end", t1))
+    return;
+  const auto t = h5::read<double>(src, "observables/mean_height/time", nullptr, 1);
+  const auto v = h5::read<double>(src, "observables/mean_height/value", nullptr, 1);
+  if (t.size() != v.size()) return;
+  std::vector<double> w;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t0 && t[i] <= t1 && std::isfinite(v[i])) w.push_back(v[i]);
+  constexpr std::size_t kBatches = 10;
+  if (w.size() < 2 * kBatches) return;
+  double mean = 0;
+  for (double x : w) mean += x;
+  mean /= double(w.size());
+  double ss = 0;
+  const std::size_t per = w.size() / kBatches;
+  for (std::size_t b = 0; b < kBatches; ++b) {
+    double m = 0;
+    for (std::size_t i = b * per; i < (b + 1) * per; ++i) m += w[i];
+    m /= double(per);
+    ss += (m - mean) * (m - mean);
+  }
+  h5::attr(sg.id(), "z_cm", mean);
+  h5::attr(sg.id(), "z_cm_stderr", std::sqrt(ss / double(kBatches - 1) / double(kBatches)));
+}
+
 void write_regime(hid_t file, const RegimeCheck& c) {
   h5::Handle sg = h5::open_group(file, "summary");
   if (c.after != c.before) {
@@ -581,6 +617,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
     if (h5::exists(dst.id(), "summary")) {
       regime = classify_again(src.id());
       write_regime(dst.id(), regime);
+      write_centre_of_mass(src.id(), dst.id());
     }
     h5::Handle pv = h5::exists(dst.id(), "provenance") ? h5::open_group(dst.id(), "provenance")
                                                        : h5::create_group(dst.id(), "provenance");

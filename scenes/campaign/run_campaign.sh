@@ -152,6 +152,10 @@ cmd_status() {
 # Exported name, from the run's own scene: H<holdup>_theta<angle>[_seed<seed>].h5 for the map's
 # grids (H<n>, H6_seeds), <grid>_<run id>.h5 for the others (cost, softening, continuation). A
 # run of another start than the file already there (a repeat) gets _repeat<k>.
+# The fields the project reads, and the stress tensor (its six components) for the local
+# rheology and the side-wall pressure (issue 23).
+export_fields=phi,phi_smoothed,vx,vy,vz,T,vorticity,streamfunction
+export_fields+=,stress_xx,stress_yy,stress_zz,stress_xy,stress_xz,stress_yz
 cmd_export() {
   need_binary
   local out="$repo/data/dem/campaign" f name
@@ -186,7 +190,8 @@ PY
 )
     [[ -n $name ]] || continue
     if [[ ! -f $out/$name.h5 || $f -nt $out/$name.h5 ]]; then
-      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite --float32-fields >/dev/null
+      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite --float32-fields \
+        --fields "$export_fields" >/dev/null
       echo "run_campaign: exported $f -> data/dem/campaign/$name.h5"
     fi
   done

@@ -61,6 +61,7 @@ struct Truth {
   double mu_sigma = 0.01;
   double v_rel_sigma = 0.02; // relative standard error of the velocities
   double lambda_rel_sigma = 0.02;
+  double z_rel_sigma = 0.005;
   double wall_friction = 0.593;
 };
 
@@ -125,6 +126,12 @@ synthetic_runs(const Truth& t, unsigned long seed, std::vector<double> holdups =
       const double lam0 = wl(h, t.width, laws::froude(vl, h, th));
       const double elam = t.lambda_rel_sigma * lam0;
       put("lambda", lam0 + gsl_ran_gaussian(rng.get(), elam), elam);
+      // the weight's first moment consistent with it, lambda = 2 c0 z_cm / W: the dense column's
+      // H/(2 phi) expanded by (c1/c0) Fr^p
+      const double z0 = h / (2.0 * t.phi) *
+                        (1.0 + t.c1 / t.c0 * std::pow(laws::froude(vl, h, th), t.p));
+      const double ez = t.z_rel_sigma * z0;
+      put("z_cm", z0 + gsl_ran_gaussian(rng.get(), ez), ez);
       s.profiles["z"] = {0.5, 1.5, 2.5};
       s.profiles["vx_z"] = {0.5 * vb, 0.8 * vl, vl};
       runs.push_back(std::move(s));

@@ -173,6 +173,29 @@ TEST_CASE("boundary velocities, slip and wall load recovered from synthetic runs
     std::cout << "[wall load, free p] c0 " << wl.value("c0") << " c1 " << wl.value("c1") << " p "
               << wl.value("p") << " +- " << wl.stderr_of("p") << "\n";
   }
+  SECTION("wall load by the moment route: K from lambda and z_cm, the expansion from z_cm") {
+    Truth t2 = t;
+    t2.c0 = 0.8; // K
+    t2.c1 = 0.04;
+    t2.p = 1.5;
+    const auto r2 = synthetic_runs(t2, 45);
+    std::vector<SkippedInput> sk;
+    WallLoadOptions o;
+    o.route = "moment";
+    const FitResult wl = fit_wall_load_moment(r2, o, sk);
+    REQUIRE(wl.ok());
+    CHECK(sk.empty());
+    for (const auto& [k, v] : {std::pair{"c0", 0.8}, {"c1", 0.04}, {"p", 1.5}}) {
+      INFO(k << " = " << wl.value(k) << " +- " << wl.stderr_of(k));
+      CHECK(std::abs(wl.value(k) - v) < 3.0 * wl.stderr_of(k));
+      CHECK(wl.stderr_of(k) < 0.2 * v);
+    }
+    auto no_z = r2;
+    for (auto& s : no_z) s.scalars.erase("z_cm");
+    sk.clear();
+    CHECK_THROWS_AS(fit_wall_load_moment(no_z, o, sk), chute::InputError);
+    CHECK(sk.size() == no_z.size());
+  }
   SECTION("hydrostatic wall load: p not identifiable, fixed and reported") {
     Truth t3 = t;
     t3.c1 = 0.0;

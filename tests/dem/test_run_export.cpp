@@ -104,7 +104,8 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
   const auto b = runfile::read_run_summary(out.string());
   CHECK(b.state == a.state);
   CHECK(b.duration == a.duration);
-  REQUIRE(b.scalars.size() == a.scalars.size());
+  // The export adds z_cm when the series gives it (a test below), nothing else.
+  REQUIRE(b.scalars.size() == a.scalars.size() + b.scalars.count("z_cm") - a.scalars.count("z_cm"));
   for (const auto& [k, v] : a.scalars) {
     INFO(k);
     CHECK(std::memcmp(&b.scalars.at(k).value, &v.value, sizeof(double)) == 0);
@@ -141,6 +142,39 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
   over.deflate_level = 12;
   CHECK_THROWS_WITH(dem::io::export_run(run.string(), out.string(), over),
                     Catch::Contains("[0, 9]"));
+}
+
+TEST_CASE("an export adds z_cm, the mean height over the averaging window",
+          "[dem][run][export]") {
+  const fs::path dir = test::scratch("export_zcm");
+  const fs::path run = dir / "run.h5", out = dir / "summary.h5";
+  auto scene = export_scene();
+  scene.push_back("output.series_interval=0.01"); // 30 samples in the window
+  REQUIRE(dem::run_scene(test::run_options(run, scene), test::quiet_control()).state ==
+          "finished");
+  dem::io::export_run(run.string(), out.string(), {});
+  const auto t = test::dataset<double>(run, "observables/mean_height/time");
+  const auto v = test::dataset<double>(run, "observables/mean_height/value");
+  double t0 = 0, t1 = 0;
+  {
+    h5::Quiet q;
+    auto f = h5::open_file(run.string(), false);
+    auto g = h5::open_group(f.id(), "run");
+    REQUIRE(h5::read_attr(g.id(), "average_start", t0));
+    REQUIRE(h5::read_attr(g.id(), "average_end", t1));
+  }
+  double sum = 0, z_min = 1e300, z_max = -1e300;
+  int n = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t0 && t[i] <= t1) sum += v[i], ++n, z_min = std::min(z_min, v[i]), z_max = std::max(z_max, v[i]);
+  REQUIRE(n >= 20);
+  const auto b = runfile::read_run_summary(out.string());
+  REQUIRE(b.has("z_cm"));
+  CHECK_THAT(b.value("z_cm"), Catch::Matchers::WithinRel(sum / n, 1e-12));
+  CHECK(b.value("z_cm") > 0.5); // grains of diameter 1 on the base: above their radius
+  CHECK(b.stderr_of("z_cm") > 0.0);
+  CHECK(b.stderr_of("z_cm") <= z_max - z_min);
+  CHECK_FALSE(runfile::read_run_summary(run.string()).has("z_cm")); // the run file: unchanged
 }
 
 TEST_CASE("an export keeps the fields the project reads and drops the stresses",

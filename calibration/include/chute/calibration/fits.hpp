@@ -129,9 +129,16 @@ struct WallLoadOptions {
   double phi = 0.6;
   double p_free_max_rel = 0.25;
   FitOptions fit;
+  /// direct: lambda/lambda_h = c0 + c1 Fr^p fitted to lambda. moment: the walls carry K times
+  /// the weight's first moment, lambda = 2 K z_cm / W (docs/calibration.md, "Wall load"): K
+  /// from lambda and z_cm, the expansion 2 phi z_cm / H - 1 = a Fr^p from z_cm; the same law
+  /// with c0 = K, c1 = K a.
+  std::string route = "direct";
 };
 FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs,
                         const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
+FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
+                               const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
 
 // ---------------------------------------------------------------- all closures
 struct ClosureOptions {
