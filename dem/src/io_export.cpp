@@ -568,6 +568,10 @@ void write_regime(hid_t file, const RegimeCheck& c) {
     H5Adelete(sg.id(), "regime");
     h5::attr(sg.id(), "regime", c.after);
   }
+  // A label this export cannot reproduce (e.g. from float32 fields of an earlier export) keeps
+  // the name of whatever classified it.
+  std::string earlier;
+  if (!c.reproduced && h5::read_attr(sg.id(), "regime_classified_by", earlier)) return;
   H5Adelete(sg.id(), "regime_classified_by");
   h5::attr(sg.id(), "regime_classified_by",
            std::string(c.reproduced ? "export, chute " : "run, kept by export, chute ") + kVersion +

@@ -379,6 +379,15 @@ TEST_CASE("a summary exports again and reads the same through chute dem info",
   CHECK(attribute<double>(b, "provenance", "wall_seconds") ==
         attribute<double>(run, "provenance", "wall_seconds"));
 
+  // A re-export that cannot reproduce the label (from float32 fields) keeps the name of what
+  // classified it, not "run, kept by export".
+  const fs::path f32 = dir / "f32.h5", again = dir / "again.h5";
+  REQUIRE(test::run_cli({"dem", "export", run.string(), "-o", f32.string(), "--float32-fields"},
+                        dir) == 0);
+  REQUIRE(test::run_cli({"dem", "export", f32.string(), "-o", again.string()}, dir) == 0);
+  CHECK(attribute<std::string>(again, "summary", "regime_classified_by") ==
+        attribute<std::string>(f32, "summary", "regime_classified_by"));
+
   // A field the first export dropped: the message says so.
   dem::io::ExportOptions o;
   o.fields = {"stress_xx"};
