@@ -3,7 +3,8 @@
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config libeigen3-dev libsundials-dev libgsl-dev libhdf5-dev catch2
       libtomlplusplus-dev libcli11-dev libopenmpi-dev openmpi-bin
-      python3-h5py python3-numpy python3-matplotlib python3-nbconvert python3-ipykernel)
+      python3-h5py python3-numpy python3-matplotlib python3-nbconvert python3-ipykernel
+      paraview python3-paraview) # pvbatch, for the test `paraview: xdmf readers` (~2.5 min)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -366,7 +366,10 @@ void copy_group(hid_t from, const Walk& w);
 herr_t visit(hid_t from, const char* name, const H5L_info_t*, void* op) {
   const auto* w = static_cast<const Walk*>(op);
   const std::string n = name;
-  if (w->top && (n == "checkpoint" || (n == "particles" && !w->keep_particles))) return 0;
+  // /xdmf holds views of /particles for RUN.xmf (io/xdmf.hpp): a copy would turn them into
+  // real data, and an export has no .xmf.
+  if (w->top && (n == "checkpoint" || n == "xdmf" || (n == "particles" && !w->keep_particles)))
+    return 0;
   H5O_info_t info;
   if (H5Oget_info_by_name(from, name, &info, H5P_DEFAULT) < 0) return -1;
   try {

@@ -34,6 +34,7 @@
 #include "chute/dem/diagnostics/diagnostics.hpp"
 #include "chute/dem/io/checkpoint.hpp"
 #include "chute/dem/io/h5.hpp"
+#include "chute/dem/io/xdmf.hpp"
 #include "chute/dem/run_continuation.hpp"
 #include "chute/dem/run_progress.hpp"
 #include "chute/dem/run_session.hpp"
@@ -185,7 +186,6 @@ private:
   void write_static(hid_t f) const;
   void write_observables(hid_t f) const;
   void write_particles(hid_t f, const std::vector<Snapshot>& snaps) const;
-  void write_xdmf() const;
   void read_series(hid_t f);
   [[noreturn]] void trip(const Trip& t);
   double target_time() const;
@@ -739,54 +739,6 @@ void Driver::write_particles(hid_t f, const std::vector<Snapshot>& snaps) const 
   }
 }
 
-void Driver::write_xdmf() const {
-  const fs::path h5 = fs::path(path_);
-  const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
-  const std::string file = h5.filename().string();
-  const std::size_t S = committed_snaps_.size(), N = sim_->particles().size();
-  std::ostringstream x;
-  x << std::setprecision(17);
-  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n"
-    << " <Domain>\n  <Grid Name=\"particles\" GridType=\"Collection\" "
-       "CollectionType=\"Temporal\">\n";
-  auto slab = [&](std::size_t k, const char* path, int comps, const char* type, int prec) {
-    std::ostringstream d;
-    const std::string dims =
-        comps > 1 ? std::to_string(N) + " " + std::to_string(comps) : std::to_string(N);
-    const std::string full = std::to_string(S) + " " + dims;
-    const int rank = comps > 1 ? 3 : 2;
-    d << "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << dims << "\" Type=\"HyperSlab\">\n"
-      << "      <DataItem Dimensions=\"3 " << rank << "\" Format=\"XML\">" << k
-      << (rank == 3 ? " 0 0" : " 0") << (rank == 3 ? " 1 1 1 1 " : " 1 1 1 ") << dims
-      << "</DataItem>\n"
-      << "      <DataItem Dimensions=\"" << full << "\" NumberType=\"" << type << "\" Precision=\""
-      << prec << "\" Format=\"HDF\">" << file << ":" << path << "</DataItem>\n     </DataItem>\n";
-    return d.str();
-  };
-  for (std::size_t k = 0; k < S; ++k) {
-    x << "   <Grid Name=\"step_" << committed_snaps_[k].first << "\" GridType=\"Uniform\">\n"
-      << "    <Time Value=\"" << committed_snaps_[k].second << "\"/>\n"
-      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
-      << "    <Geometry GeometryType=\"XYZ\">\n"
-      << slab(k, "/particles/all/position/value", 3, "Float", 8) << "    </Geometry>\n";
-    const char* attrs[][2] = {{"velocity", "/particles/all/velocity/value"},
-                              {"omega", "/particles/all/omega/value"}};
-    for (const auto& a : attrs)
-      x << "    <Attribute Name=\"" << a[0] << "\" AttributeType=\"Vector\" Center=\"Node\">\n"
-        << slab(k, a[1], 3, "Float", 8) << "    </Attribute>\n";
-    x << "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-      << slab(k, "/particles/all/id/value", 1, "Int", 8) << "    </Attribute>\n   </Grid>\n";
-  }
-  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  const std::string tmp = xmf + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    o << x.str();
-    if (!o) throw RunError("cannot write '" + tmp + "'");
-  }
-  fs::rename(tmp, xmf);
-}
-
 void Driver::commit(const std::string& state, bool final, const Trip* trip) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string tmp = path_ + ".tmp";
@@ -802,6 +754,7 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
         throw RunError("cannot copy the snapshots of '" + path_ + "' into '" + tmp + "'");
     }
     write_particles(f.id(), pending_);
+    io::write_xdmf_views(f.id());
     {
       h5::Handle cg = h5::create_group(f.id(), "checkpoint");
       io::save_engine_state(cg.id(), sim_->state());
@@ -873,7 +826,7 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
   have_file_ = true;
   for (const auto& s : pending_) committed_snaps_.push_back({s.step, s.time});
   pending_.clear();
-  write_xdmf();
+  io::write_xdmf(path_, committed_snaps_, sim_->particles().size());
   const auto t1 = std::chrono::steady_clock::now();
   last_commit_ = t1;
   ++out_.checkpoints;

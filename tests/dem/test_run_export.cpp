@@ -124,6 +124,7 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
     auto f = h5::open_file(out.string(), false);
     CHECK_FALSE(h5::exists(f.id(), "checkpoint"));
     CHECK_FALSE(h5::exists(f.id(), "particles"));
+    CHECK_FALSE(h5::exists(f.id(), "xdmf")); // views of /particles, for RUN.xmf only
     CHECK(h5::exists(f.id(), "scene/toml"));
     std::string from;
     auto pv = h5::open_group(f.id(), "provenance");
@@ -533,4 +534,40 @@ TEST_CASE("an export may store the fields as 32-bit floats, and says so",
                             test::dataset<double>(a, "observables/V_L/value")));
   CHECK(attribute<std::string>(a, "fields", "precision") == "float32");
   CHECK(attribute<std::string>(b, "fields", "precision") == "float32");
+}
+
+TEST_CASE("the XDMF views are the snapshot rows; RUN.xmf names them", "[dem][run][xdmf]") {
+  // The views read through HDF5's virtual-dataset mapping; the rows are read straight from the
+  // H5MD datasets, so a view on the wrong row or field differs.
+  const fs::path run = finished_run();
+  const auto pos = shape(run, "particles/all/position/value");
+  REQUIRE(pos.size() == 3);
+  const std::size_t S = pos[0], N = pos[1];
+  REQUIRE(S >= 3); // 0.2, 0.4, 0.6
+  for (const char* name : {"position", "velocity", "omega"}) {
+    const auto all = test::dataset<double>(run, std::string("particles/all/") + name + "/value");
+    for (std::size_t k = 0; k < S; ++k) {
+      INFO(name << " snapshot " << k);
+      const auto view =
+          test::dataset<double>(run, "xdmf/snapshot_" + std::to_string(k) + "/" + name);
+      CHECK(shape(run, "xdmf/snapshot_" + std::to_string(k) + "/" + name) ==
+            std::vector<hsize_t>{N, 3});
+      CHECK(test::bitwise_equal(
+          view, std::vector<double>(all.begin() + static_cast<std::ptrdiff_t>(3 * N * k),
+                                    all.begin() + static_cast<std::ptrdiff_t>(3 * N * (k + 1)))));
+    }
+  }
+  const auto ids = test::dataset<std::int64_t>(run, "particles/all/id/value");
+  const auto last =
+      test::dataset<std::int64_t>(run, "xdmf/snapshot_" + std::to_string(S - 1) + "/id");
+  CHECK(last == std::vector<std::int64_t>(ids.end() - static_cast<std::ptrdiff_t>(N), ids.end()));
+  const auto nodes = test::dataset<std::int64_t>(run, "xdmf/connectivity");
+  REQUIRE(nodes.size() == N);
+  for (std::size_t i = 0; i < N; ++i) CHECK(nodes[i] == static_cast<std::int64_t>(i));
+  const std::string xmf = test::slurp(run.parent_path() / "run.xmf");
+  CHECK(xmf.find("HyperSlab") == std::string::npos);
+  for (std::size_t k = 0; k < S; ++k)
+    CHECK(xmf.find("run.h5:/xdmf/snapshot_" + std::to_string(k) + "/velocity") !=
+          std::string::npos);
+  CHECK(xmf.find("/xdmf/snapshot_" + std::to_string(S) + "/") == std::string::npos);
 }
