@@ -12,8 +12,10 @@ using namespace chute;
 using dem::ContactType;
 
 namespace {
-/// Largest |beta - beta_walton| the sliding branch (psi >= 3 psi*) may show.
-constexpr double kWaltonSliding = 0.03;
+/// Largest |beta - beta_walton| the sliding branch (psi >= 3 psi*) may show: about twice the
+/// worst measured over psi in [3, 40] psi* and every contact-onset phase, 2.8e-3 grain-wall at
+/// 3 psi* (1.8e-4 grain-grain; below 1e-4 past 7 psi*), where some slip is still partial.
+constexpr double kWaltonSliding = 0.006;
 
 struct Outcome {
   double e = 0, beta = 0;
