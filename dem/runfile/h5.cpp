@@ -371,6 +371,34 @@ std::string read_text(hid_t parent, const std::string& name) {
   return buf.c_str();
 }
 
+void check_fits_in_file(hid_t obj, hsize_t count, hsize_t element_bytes, const std::string& what) {
+  if (count == 0) return;
+  hsize_t bytes = 0;
+  const bool overflow = __builtin_mul_overflow(count, element_bytes, &bytes);
+  hsize_t file_bytes = 0;
+  {
+    Handle f(H5Iget_file_id(obj), H5Fclose);
+    if (f) H5Fget_filesize(f.id(), &file_bytes);
+  }
+  bool filtered = false;
+  if (H5Iget_type(obj) == H5I_DATASET) {
+    Handle dcpl(H5Dget_create_plist(obj), H5Pclose);
+    filtered = dcpl && H5Pget_nfilters(dcpl.id()) > 0;
+  }
+  const hsize_t limit = filtered ? 1024 * file_bytes + (hsize_t{1} << 20) : file_bytes;
+  std::string file = "?";
+  if (const ssize_t len = H5Fget_name(obj, nullptr, 0); len > 0) {
+    file.assign(static_cast<std::size_t>(len) + 1, '\0');
+    H5Fget_name(obj, file.data(), file.size());
+    file.resize(static_cast<std::size_t>(len));
+  }
+  if (overflow || bytes > limit)
+    throw InputError("'" + file + "': " + what + " would take " +
+                     (overflow ? std::string("more than 2^64") : std::to_string(bytes)) +
+                     " bytes, more than the file's " + std::to_string(file_bytes) +
+                     " bytes can hold" + (filtered ? " compressed" : "") + " (damaged file)");
+}
+
 template <class T>
 std::vector<T> read(hid_t parent, const std::string& name, std::vector<hsize_t>* dims_out,
                     int want_rank) {

@@ -40,12 +40,14 @@ void copy_attributes(hid_t from, hid_t to) {
     char name[512];
     H5Aget_name(a.id(), sizeof name, name);
     h5::Handle type(H5Aget_type(a.id()), H5Tclose), space(H5Aget_space(a.id()), H5Sclose);
-    std::vector<unsigned char> buf(H5Aget_storage_size(a.id()) + H5Tget_size(type.id()));
     const bool vlen = H5Tis_variable_str(type.id()) > 0;
-    if (vlen) {
-      const auto count = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.id()));
-      buf.assign(std::max<std::size_t>(count, 1) * sizeof(char*), 0);
-    }
+    const hssize_t points = H5Sget_simple_extent_npoints(space.id());
+    if (points < 0) throw InputError(std::string("attribute '") + name + "' has no shape");
+    h5::check_fits_in_file(a.id(), static_cast<hsize_t>(points),
+                           vlen ? 1 : H5Tget_size(type.id()),
+                           std::string("attribute '") + name + "'");
+    std::vector<unsigned char> buf(H5Aget_storage_size(a.id()) + H5Tget_size(type.id()));
+    if (vlen) buf.assign(std::max<std::size_t>(static_cast<std::size_t>(points), 1) * sizeof(char*), 0);
     if (H5Aread(a.id(), type.id(), buf.data()) < 0)
       throw InputError(std::string("cannot read attribute '") + name + "' while exporting");
     h5::Handle b(H5Acreate2(to, name, type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
@@ -76,6 +78,10 @@ bool write_rows(hid_t from_parent, hid_t to_parent, const std::string& name, hsi
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
   const hsize_t elem = H5Tget_size(type.id());
+  hsize_t count = 1;
+  for (hsize_t k : dims)
+    if (__builtin_mul_overflow(count, k, &count)) count = ~hsize_t{0};
+  h5::check_fits_in_file(d.id(), count, elem, "dataset '" + name + "'");
   hsize_t row = elem; // bytes of one row (one index of the first dimension)
   for (int i = 1; i < rank; ++i) row *= dims[static_cast<std::size_t>(i)];
   std::vector<unsigned char> buf(static_cast<std::size_t>(dims[0] * row));

@@ -93,7 +93,11 @@ std::vector<std::string> read_strings(hid_t obj, hid_t space, hid_t file_type, b
   const hssize_t n = H5Sget_simple_extent_npoints(space);
   std::vector<std::string> out;
   if (n <= 0) return out;
-  if (H5Tis_variable_str(file_type) > 0) {
+  // Each variable-length string takes at least one byte of the file, a fixed one its size.
+  const bool vlen = H5Tis_variable_str(file_type) > 0;
+  h5::check_fits_in_file(obj, static_cast<hsize_t>(n), vlen ? 1 : H5Tget_size(file_type),
+                         "a string array of " + std::to_string(n) + " elements");
+  if (vlen) {
     h5::Handle mt = vlen_utf8();
     std::vector<char*> p(static_cast<std::size_t>(n), nullptr);
     const herr_t rc = attribute ? H5Aread(obj, mt.id(), p.data())

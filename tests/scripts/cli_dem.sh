@@ -30,4 +30,19 @@ contains "cannot open scene file"
 check "angle range" 2 "$chute" dem collide --angle-deg 95
 check "keys" 0 "$chute" dem keys
 contains "geometry.angle_deg"
+
+# A damaged shape never becomes an allocation: a field and a string attribute declared far
+# larger than the file are refused by export with the file and the object named.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+src=$(dirname "$(readlink -f "$0")")/../../data/dem/campaign/H6_theta22.h5
+cp "$src" "$tmp/huge.h5" || { echo "FAIL: no committed run file $src"; fail=1; }
+/usr/bin/python3 - "$tmp/huge.h5" <<'PY' || fail=1
+import sys, h5py
+with h5py.File(sys.argv[1], "r+") as f:
+    f["fields"].create_dataset("huge", shape=(100000, 1000000), dtype="f8", chunks=(1, 1000))
+PY
+check "export of a damaged shape" 2 "$chute" dem export "$tmp/huge.h5" -o "$tmp/out.h5" --all-fields
+contains "huge.h5': dataset 'huge' would take 800000000000 bytes"
+[[ ! -e $tmp/out.h5 ]] || { echo "FAIL: a refused export left $tmp/out.h5"; fail=1; }
 exit $fail

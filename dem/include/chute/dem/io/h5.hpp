@@ -100,6 +100,11 @@ void write(hid_t parent, const std::string& name, const std::vector<T>& v) {
 void write_text(hid_t parent, const std::string& name, const std::string& text);
 std::string read_text(hid_t parent, const std::string& name);
 
+/// Throws InputError ("`what` would take N bytes, more than the file ... can hold") when `count`
+/// elements of `element_bytes` cannot be in the file of `obj` (a dataset, attribute or group):
+/// the bound on any allocation a damaged shape asks for. Compressed datasets may hold 1024x.
+void check_fits_in_file(hid_t obj, hsize_t count, hsize_t element_bytes, const std::string& what);
+
 /// Reads a whole dataset; `dims` receives its shape. Throws InputError naming the file and the
 /// dataset when it is absent, not numbers (integers for an integer T), not of rank `rank`
 /// (when rank >= 0), or larger than the file can hold.
