@@ -9,9 +9,10 @@ target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusp
 file(GLOB _cli CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_commands.cpp)
 set(CHUTE_CLI_SOURCES ${CHUTE_CLI_SOURCES} ${_cli} PARENT_SCOPE)
 
-# The run-file layer: the HDF5 wrapper (chute/dem/io/h5.hpp) and the summary format. HDF5 only,
-# no engine, so calibration and compare can read runs.
-add_library(chute_runfile runfile/h5.cpp runfile/summary.cpp)
+# The run-file layer: the HDF5 wrapper (chute/dem/io/h5.hpp), the summary format and the
+# cross-section fields reader (chute/runfile/fields.hpp). HDF5 only, no engine, so calibration
+# and compare can read runs.
+add_library(chute_runfile runfile/h5.cpp runfile/summary.cpp runfile/fields.cpp)
 target_include_directories(chute_runfile PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(chute_runfile PUBLIC chute_common hdf5::hdf5)
 target_link_libraries(chute_dem PUBLIC chute_runfile)
