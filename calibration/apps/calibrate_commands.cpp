@@ -358,9 +358,12 @@ void add_common(CLI::App* cmd, CommonArgs& a) {
 
 } // namespace
 
+void add_calibrate_rheology(CLI::App& calibrate); // rheology_commands.cpp
+
 void add_calibrate_commands(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Fit the closure laws (mu(Fr), V_L scaling, boundary "
-                                              "velocities, slip, wall load) to DEM runs");
+                                              "velocities, slip, wall load) and the local mu(I) "
+                                              "to DEM runs");
   cal->require_subcommand(1);
 
   auto fa = std::make_shared<FrictionArgs>();
@@ -406,6 +409,8 @@ void add_calibrate_commands(CLI::App& app) {
   cl->add_flag("--allow-partial", ca->allow_partial,
                "write the file even if some fits (not mu(Fr)) are unusable, without them");
   cl->callback([ca] { run_closures(*ca); });
+
+  add_calibrate_rheology(*cal);
 }
 
 } // namespace chute::cli

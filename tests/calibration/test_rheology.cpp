@@ -207,7 +207,7 @@ TEST_CASE("rheology: mu(I) from noisy points, truth within the standard errors",
 }
 
 // Hidden: writes the run file of known truth to $CHUTE_RHEOLOGY_SYNTH_DIR/truth.h5, to run
-// `chute calibrate rheology` on by hand (docs/calibration.md shows its report).
+// `chute calibrate rheology` on by hand.
 TEST_CASE("make the synthetic rheology run file", "[.make_rheology_synthetic]") {
   const char* env = std::getenv("CHUTE_RHEOLOGY_SYNTH_DIR");
   REQUIRE(env != nullptr);
