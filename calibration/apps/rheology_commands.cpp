@@ -25,6 +25,7 @@ struct RheologyArgs {
   bool include_unsteady = false;
   bool json = false;
   std::string method = "lm_accel";
+  double smooth = 0.0;
 };
 
 void run_rheology(const RheologyArgs& a) {
@@ -36,6 +37,10 @@ void run_rheology(const RheologyArgs& a) {
   o.i_max = a.i_range[1];
   o.fit.method = a.method == "lm" ? Method::lm : Method::lm_accel;
   RheologyInputs in = read_rheology_inputs(a.inputs, a.include_unsteady);
+  if (a.smooth > 0.0)
+    for (auto& f : in.fields) f = widen_coarse_graining(f, a.smooth);
+  else if (a.smooth < 0.0)
+    throw InputError("--smooth " + std::to_string(a.smooth) + ": a width >= 0 [D]");
   RheologyResult r = fit_rheology(in.fields, o);
   r.skipped = in.skipped;
   r.unsteady_included = in.unsteady_included;
@@ -75,6 +80,10 @@ void add_calibrate_rheology(CLI::App& calibrate) {
   cmd->add_option("--i-range", a->i_range, "fit the cells with I in LO,HI")
       ->delimiter(',')
       ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--smooth", a->smooth,
+                  "widen the fields' coarse graining by a Gaussian of this width [D] first "
+                  "(width sqrt(w^2 + s^2)); for fields made at a width below a grain")
       ->capture_default_str();
   cmd->add_flag("--include-unsteady", a->include_unsteady,
                 "also use finished runs that never became steady (their averaged fields)");

@@ -215,3 +215,74 @@ TEST_CASE("make the synthetic rheology run file", "[.make_rheology_synthetic]") 
   write_fields_file((std::filesystem::path(env) / "truth.h5").string(),
                     sheared_layer(RheologyTruth{}));
 }
+
+namespace {
+/// A periodic-in-y grid of n_y x n_z cells of spacing h with maps filled by `fill(y, z)`.
+chute::runfile::CrossSectionFields grid_fields(std::size_t ny, std::size_t nz, double h) {
+  chute::runfile::CrossSectionFields f;
+  f.path = "synthetic";
+  f.n_y = ny, f.n_z = nz, f.dy = h, f.dz = h, f.width = ny * h, f.periodic_y = true;
+  f.kernel = "gaussian";
+  f.cg_width = 0.1;
+  for (std::size_t j = 0; j < ny; ++j) f.y.push_back((j + 0.5) * h);
+  for (std::size_t k = 0; k < nz; ++k) f.z.push_back((k + 0.5) * h);
+  for (const char* m : {"phi", "vx", "vy", "vz", "stress_xx", "stress_yy", "stress_zz",
+                        "stress_xy", "stress_xz", "stress_yz"})
+    f.maps[m].assign(ny * nz, 0.0);
+  return f;
+}
+} // namespace
+
+TEST_CASE("rheology smoothing: Gaussians compose; a shear gains its kinetic stress",
+          "[calibration][rheology]") {
+  const double h = 0.05, s = 0.4;
+  // A Gaussian layer of width w1 in z becomes one of width sqrt(w1^2 + s^2), mass kept.
+  auto f = grid_fields(8, 400, h);
+  const double w1 = 0.2, z0 = 10.0;
+  for (std::size_t k = 0; k < f.n_z; ++k)
+    for (std::size_t j = 0; j < f.n_y; ++j) {
+      const double z = f.z[k];
+      f.maps["phi"][k * f.n_y + j] = 0.5 * std::exp(-0.5 * (z - z0) * (z - z0) / (w1 * w1));
+    }
+  const auto g = widen_coarse_graining(f, s);
+  const double wt = std::sqrt(w1 * w1 + s * s + h * h / 12.0); // + the cells' own variance
+  for (std::size_t k = 150; k < 250; k += 7) {
+    const double z = f.z[k];
+    INFO("z " << z);
+    CHECK_THAT(g.maps.at("phi")[k * f.n_y + 3],
+               WithinAbs(0.5 * w1 / wt * std::exp(-0.5 * (z - z0) * (z - z0) / (wt * wt)), 2e-3));
+  }
+  CHECK_THAT(g.cg_width, WithinRel(std::sqrt(0.1 * 0.1 + s * s), 1e-12));
+
+  // Uniform phi, vx = gamma z, a uniform stress: in the interior v and the shear stress stay,
+  // sigma_xx gains rho gamma^2 var(kernel), the mean flow's variation inside the wider kernel.
+  auto u = grid_fields(8, 400, h);
+  const double gamma = 2.0, phi = 0.55;
+  for (std::size_t k = 0; k < u.n_z; ++k)
+    for (std::size_t j = 0; j < u.n_y; ++j) {
+      const std::size_t c = k * u.n_y + j;
+      u.maps["phi"][c] = phi;
+      u.maps["vx"][c] = gamma * u.z[k];
+      u.maps["stress_xx"][c] = u.maps["stress_yy"][c] = u.maps["stress_zz"][c] = 3.0;
+      u.maps["stress_xz"][c] = -1.0;
+    }
+  const auto w = widen_coarse_graining(u, s);
+  double var = 0; // of the discrete, cell-integrated kernel
+  {
+    const int half = static_cast<int>(std::ceil(3.0 * s / h));
+    double sum = 0;
+    for (int k = -half; k <= half; ++k) {
+      const double wk = 0.5 * (std::erf((k + 0.5) * h / (std::sqrt(2.0) * s)) -
+                               std::erf((k - 0.5) * h / (std::sqrt(2.0) * s)));
+      sum += wk, var += wk * k * k * h * h;
+    }
+    var /= sum;
+  }
+  const std::size_t c = 200 * u.n_y + 2;
+  CHECK_THAT(w.maps.at("vx")[c], WithinRel(gamma * u.z[200], 1e-9));
+  CHECK_THAT(w.maps.at("stress_xz")[c], WithinRel(-1.0, 1e-9));
+  CHECK_THAT(w.maps.at("stress_zz")[c], WithinRel(3.0, 1e-9));
+  CHECK_THAT(w.maps.at("stress_xx")[c],
+             WithinRel(3.0 + kGrainDensity * phi * gamma * gamma * var, 1e-9));
+  CHECK_THROWS_AS(widen_coarse_graining(u, 0.0), chute::InputError);
+}

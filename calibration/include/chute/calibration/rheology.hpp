@@ -62,6 +62,15 @@ std::vector<Sym3> strain_rate_field(const runfile::CrossSectionFields& f);
 /// when present.
 std::vector<Sym3> stress_field(const runfile::CrossSectionFields& f);
 
+/// The fields coarse-grained with a Gaussian wider by `s` [D] (width sqrt(w^2 + s^2); Gaussian
+/// kernels compose), from the stored ones: phi, the momentum phi v and the momentum flux
+/// sigma_ab + rho v_a v_b are convolved (cell-integrated Gaussian, 3 s, zero outside the grid),
+/// then v = S(phi v)/S(phi) and sigma = S(sigma + rho v v) - rho' v' v' (rho = rho_s phi).
+/// Keeps phi, vx, vy, vz and the stress_ab maps. InputError for s outside (0, a quarter of the
+/// cross-section).
+runfile::CrossSectionFields widen_coarse_graining(const runfile::CrossSectionFields& f, double s,
+                                                  double rho_s = kGrainDensity);
+
 /// The maps the measurement needs, and the transposed shear stresses it uses when present.
 const std::vector<std::string>& rheology_required_maps();
 const std::vector<std::string>& rheology_optional_maps();
