@@ -39,7 +39,7 @@ find_package(SUNDIALS 6 REQUIRED)
 # so a binary never reports the commit CMake was configured at.
 set(CHUTE_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/chute/common/version.hpp)
 set(CHUTE_VERSION_ARGS -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
-    -DTEMPLATE=${CMAKE_SOURCE_DIR}/dem/include/chute/common/version.hpp.in
+    -DTEMPLATE=${CMAKE_SOURCE_DIR}/dem/common/include/chute/common/version.hpp.in
     -DOUTPUT=${CHUTE_VERSION_HEADER} -DPROJECT_VERSION=${PROJECT_VERSION})
 execute_process(COMMAND ${CMAKE_COMMAND} ${CHUTE_VERSION_ARGS} -P
                         ${CMAKE_SOURCE_DIR}/dem/cmake/git_version.cmake)
@@ -49,24 +49,16 @@ add_custom_target(chute_version
                   BYPRODUCTS ${CHUTE_VERSION_HEADER}
                   COMMENT "code version" VERBATIM)
 
-# Header-only pieces shared by all three parts: errors, version, the wall-friction law.
+# Header-only pieces shared by all three parts: errors, JSON, provenance, version.
+# Each target has its own include root, so a part sees only the headers of what it links.
 add_library(chute_common INTERFACE)
-target_include_directories(chute_common INTERFACE ${CMAKE_SOURCE_DIR}/dem/include
+target_include_directories(chute_common INTERFACE ${CMAKE_SOURCE_DIR}/dem/common/include
                                                   ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(chute_common chute_version)
 
 add_subdirectory(dem)
 add_subdirectory(calibration)
 add_subdirectory(continuum)
-
-# Parameter sweeps (`chute sweep`): a local pool of child runs, or MPI ranks when MPI was found.
-file(GLOB CHUTE_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/dem/sweep/*.cpp)
-add_library(chute_sweep ${CHUTE_SWEEP_SOURCES})
-target_link_libraries(chute_sweep PUBLIC chute_dem chute_runfile chute_common)
-if(MPI_CXX_FOUND)
-  target_link_libraries(chute_sweep PUBLIC MPI::MPI_CXX)
-  target_compile_definitions(chute_sweep PUBLIC CHUTE_HAVE_MPI)
-endif()
 
 # One executable, subcommands registered by each part (thin mains; libraries compute).
 add_executable(chute dem/apps/chute.cpp ${CHUTE_CLI_SOURCES})

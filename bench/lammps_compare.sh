@@ -93,7 +93,8 @@ if [ "${NOBUILD:-0}" != 1 ]; then
     $NICE cmake --build "$BUILD" -j2 --target chute_bench >/dev/null
     BENCH=$BUILD/bench/chute_bench
   else
-    $NICE g++ -std=c++20 -O3 -DNDEBUG -fopenmp -I"$ROOT/dem/include" -I"$ROOT/dem/src" \
+    $NICE g++ -std=c++20 -O3 -DNDEBUG -fopenmp -I"$ROOT/dem/include" -I"$ROOT/dem/common/include" \
+      -I"$ROOT/dem/runfile/include" -I"$ROOT/dem/src" \
       -I"$BUILD/generated" -I/usr/include/hdf5/serial "$ROOT/bench/chute_bench.cpp" -o "$BENCH" \
       "$BUILD/dem/libchute_dem.a" "$BUILD/dem/libchute_runfile.a" \
       -L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5 -ltomlplusplus

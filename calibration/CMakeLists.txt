@@ -1,7 +1,7 @@
 # The closure laws (wall friction mu(Fr), Froude number, V_b(V_L), lambda) are header-only and shared
 # by calibration (to fit) and continuum (to predict), so the two cannot drift apart.
 add_library(chute_laws INTERFACE)
-target_include_directories(chute_laws INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(chute_laws INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/laws/include)
 target_link_libraries(chute_laws INTERFACE chute_common)
 
 file(GLOB CHUTE_CALIBRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

@@ -12,7 +12,7 @@ set(CHUTE_CLI_SOURCES ${CHUTE_CLI_SOURCES} ${_cli} PARENT_SCOPE)
 # The run-file layer: the HDF5 wrapper (chute/dem/io/h5.hpp) and the summary format. HDF5 only,
 # no engine, so calibration and compare can read runs.
 add_library(chute_runfile runfile/h5.cpp runfile/summary.cpp)
-target_include_directories(chute_runfile PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(chute_runfile PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runfile/include)
 target_link_libraries(chute_runfile PUBLIC chute_common hdf5::hdf5)
 target_link_libraries(chute_dem PUBLIC chute_runfile)
 
@@ -23,3 +23,13 @@ file(WRITE ${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp.in
 configure_file(${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp.in
                ${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenes/default.toml)
+
+# Parameter sweeps (`chute sweep`): a local pool of child runs, or MPI ranks when MPI was found.
+file(GLOB CHUTE_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+add_library(chute_sweep ${CHUTE_SWEEP_SOURCES})
+target_include_directories(chute_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sweep/include)
+target_link_libraries(chute_sweep PUBLIC chute_dem chute_runfile chute_common)
+if(MPI_CXX_FOUND)
+  target_link_libraries(chute_sweep PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(chute_sweep PUBLIC CHUTE_HAVE_MPI)
+endif()
