@@ -9,6 +9,12 @@ target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusp
 file(GLOB _cli CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_commands.cpp)
 set(CHUTE_CLI_SOURCES ${CHUTE_CLI_SOURCES} ${_cli} PARENT_SCOPE)
 
+# The command-line layer: the subcommand registry (chute/cli/registry.hpp) that every part's
+# apps/*_commands.cpp includes. Only the executable links it; no library sees CLI11.
+add_library(chute_cli INTERFACE)
+target_include_directories(chute_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/apps/include)
+target_link_libraries(chute_cli INTERFACE chute_common CLI11::CLI11)
+
 # The run-file layer: the HDF5 wrapper (chute/dem/io/h5.hpp) and the summary format. HDF5 only,
 # no engine, so calibration and compare can read runs.
 add_library(chute_runfile runfile/h5.cpp runfile/summary.cpp)

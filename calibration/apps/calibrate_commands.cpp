@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "../../dem/apps/cli_registry.hpp"
 #include "chute/calibration/data.hpp"
 #include "chute/calibration/fits.hpp"
 #include "chute/calibration/output.hpp"
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 
 namespace chute::cli {

@@ -5,7 +5,7 @@
 #include <memory>
 #include <sstream>
 
-#include "../../dem/apps/cli_registry.hpp"
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/continuum/calibration.hpp"
 #include "chute/continuum/compare.hpp"

@@ -4,11 +4,11 @@
 #include <gsl/gsl_errno.h>
 #include <iostream>
 
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/common/malloc_policy.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
-#include "cli_registry.hpp"
 
 int main(int argc, char** argv) {
   // GSL's default handler aborts the process; every GSL status is checked where it is returned.

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/common/json.hpp"
 #include "chute/dem/collide.hpp"
@@ -12,7 +13,6 @@
 #include "chute/dem/run_driver.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/dem/units.hpp"
-#include "cli_registry.hpp"
 
 namespace chute::cli {
 namespace {

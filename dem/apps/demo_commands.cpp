@@ -38,6 +38,7 @@
 
 #include "chute/calibration/fits.hpp"
 #include "chute/calibration/output.hpp"
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/common/json.hpp"
 #include "chute/continuum/calibration.hpp"
@@ -49,7 +50,6 @@
 #include "chute/runfile/summary.hpp"
 #include "chute/sweep/process.hpp"
 #include "chute/sweep/sweep.hpp"
-#include "cli_registry.hpp"
 #include "demo_scene_text.hpp" // generated from scenes/demo/*.toml (top-level CMakeLists.txt)
 
 extern char** environ;

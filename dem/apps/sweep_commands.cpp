@@ -4,10 +4,10 @@
 #include <iostream>
 #include <memory>
 
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/sweep/process.hpp"
 #include "chute/sweep/sweep.hpp"
-#include "cli_registry.hpp"
 
 namespace chute::cli {
 namespace {
