@@ -62,7 +62,8 @@ add_subdirectory(continuum)
 
 # One executable, subcommands registered by each part (thin mains; libraries compute).
 add_executable(chute dem/apps/chute.cpp ${CHUTE_CLI_SOURCES})
-target_link_libraries(chute PRIVATE chute_cli chute_dem chute_sweep chute_calibration chute_continuum)
+target_link_libraries(chute PRIVATE chute_cli chute_dem chute_process chute_sweep chute_calibration
+                                    chute_continuum)
 
 # `chute demo`: its grid and base scene (scenes/demo/) compiled in, as scenes/default.toml is
 # (dem/CMakeLists.txt), and the source tree, where it finds the notebooks (CHUTE_NOTEBOOKS overrides).

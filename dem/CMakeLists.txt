@@ -30,11 +30,16 @@ configure_file(${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp.in
                ${CMAKE_BINARY_DIR}/generated/default_scene_text.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenes/default.toml)
 
+# Process control: child processes (posix_spawn, waitpid) and SIGINT/SIGTERM as a stop
+# request. Used by the sweep and the executable; never by the engine.
+add_library(chute_process process/child.cpp process/stop_signals.cpp)
+target_include_directories(chute_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/process/include)
+
 # Parameter sweeps (`chute sweep`): a local pool of child runs, or MPI ranks when MPI was found.
 file(GLOB CHUTE_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
 add_library(chute_sweep ${CHUTE_SWEEP_SOURCES})
 target_include_directories(chute_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sweep/include)
-target_link_libraries(chute_sweep PUBLIC chute_dem chute_runfile chute_common)
+target_link_libraries(chute_sweep PUBLIC chute_dem chute_runfile chute_process chute_common)
 if(MPI_CXX_FOUND)
   target_link_libraries(chute_sweep PUBLIC MPI::MPI_CXX)
   target_compile_definitions(chute_sweep PUBLIC CHUTE_HAVE_MPI)

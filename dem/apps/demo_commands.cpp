@@ -9,18 +9,13 @@
 // the tolerance say: the demo reports them), 1 when a step of the pipeline broke (no run
 // finished, a child crashed, a notebook failed), 2 bad usage, 128 + signal when stopped (rerun
 // to resume).
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -47,12 +42,10 @@
 #include "chute/continuum/lumped.hpp"
 #include "chute/dem/contact/coefficients.hpp"
 #include "chute/dem/scene.hpp"
+#include "chute/process/child.hpp"
 #include "chute/runfile/summary.hpp"
-#include "chute/sweep/process.hpp"
 #include "chute/sweep/sweep.hpp"
 #include "demo_scene_text.hpp" // generated from scenes/demo/*.toml (top-level CMakeLists.txt)
-
-extern char** environ;
 
 #ifndef CHUTE_SOURCE_DIR
 #define CHUTE_SOURCE_DIR ""
@@ -147,8 +140,7 @@ bool place_file(const fs::path& path, const std::string& text) {
 std::vector<std::string> environment(const std::vector<std::string>& drop,
                                      const std::vector<std::string>& add) {
   std::vector<std::string> env;
-  for (char** e = environ; e && *e; ++e) {
-    const std::string v = *e;
+  for (const std::string& v : process::environment()) {
     const std::string name = v.substr(0, v.find('='));
     if (std::find(drop.begin(), drop.end(), name) == drop.end()) env.push_back(v);
   }
@@ -168,34 +160,15 @@ struct Child {
 /// Runs a child to its end. Returns its exit status (128 + signal when killed), or -1 when it
 /// could not be started (`why` says why).
 int run_child(const Child& c, std::string* why = nullptr) {
-  std::vector<std::string> argv_s = {c.program};
-  argv_s.insert(argv_s.end(), c.args.begin(), c.args.end());
-  std::vector<char*> argv, envp;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s = c.env;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, c.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (c.err.empty())
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  else
-    posix_spawn_file_actions_addopen(&fa, 2, c.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = ::posix_spawn(&pid, c.program.c_str(), &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) {
-    if (why) *why = std::strerror(rc);
+  process::Command cmd{c.program, {c.program}, c.env, c.out.string(), c.err.string()};
+  cmd.argv.insert(cmd.argv.end(), c.args.begin(), c.args.end());
+  std::string reason;
+  const pid_t pid = process::spawn(cmd, reason);
+  if (pid < 0) {
+    if (why) *why = reason;
     return -1;
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return sweep::exit_code_of(status);
+  return process::wait_exit_code(pid);
 }
 
 /// The lines of a child's log that carry its verdict: chute's "chute: error: ..." and
@@ -329,7 +302,7 @@ CalibrationOutcome calibrate(const Layout& l, const std::vector<std::string>& ru
   CalibrationOutcome out;
   std::error_code ec;
   fs::remove(l.calibration, ec); // never leave an earlier demo's file behind
-  Child c{sweep::self_exe(), {"calibrate", "closures"}, environment({}, {}), l.calibrate_log, {}};
+  Child c{process::self_exe(), {"calibrate", "closures"}, environment({}, {}), l.calibrate_log, {}};
   c.args.insert(c.args.end(), run_files.begin(), run_files.end());
   c.args.insert(c.args.end(), {"-o", l.calibration.string(), "--allow-partial"});
   std::cout << "  chute calibrate closures <" << run_files.size() << " run files> -o "
@@ -430,7 +403,7 @@ CompareOutcome compare(const Layout& l, const std::string& spec,
                        const std::vector<std::string>& run_files,
                        const std::vector<std::string>& run_ids, std::vector<std::string>& broken) {
   // The suite itself, as `chute compare --json` writes it.
-  Child c{sweep::self_exe(),
+  Child c{process::self_exe(),
           {"compare", "--calib", spec, "--json"},
           environment({}, {}),
           l.compare_json,

@@ -11,7 +11,6 @@
 // footer of its own children's logs.
 #include <fcntl.h>
 #include <sys/file.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -44,6 +43,8 @@
 #include "chute/common/error.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
+#include "chute/process/child.hpp"
+#include "chute/process/stop_signals.hpp"
 #include "chute/sweep/process.hpp"
 #include "chute/sweep/sweep.hpp"
 #include "sweep_internal.hpp"
@@ -53,34 +54,6 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_sweep_signal(int s) {
-  g_stop = s;
-}
-
-/// SIGINT/SIGTERM only set a flag (no SA_RESTART, so sleeps wake up); restored on exit.
-class SignalGuard {
-public:
-  SignalGuard() {
-    g_stop = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_sweep_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~SignalGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
-private:
-  struct sigaction old_int_ {
-  }, old_term_{};
-};
 
 const char* signal_name(int s) {
   return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "a signal";
@@ -306,15 +279,14 @@ public:
   std::vector<Result> reap(int rank) {
     std::vector<Result> done;
     for (auto it = children_.begin(); it != children_.end();) {
-      int st = 0;
-      const pid_t r = ::waitpid(it->first, &st, WNOHANG);
-      if (r == 0 || (r < 0 && errno == EINTR)) {
+      const std::optional<int> code = process::poll_exit_code(it->first);
+      if (!code) {
         ++it;
         continue;
       }
       Result res;
       res.index = it->second.job.index;
-      res.exit_code = r < 0 ? -1 : exit_code_of(st);
+      res.exit_code = *code;
       res.wall = std::chrono::duration<double>(Clock::now() - it->second.t0).count();
       res.rank = rank;
       res.host = host_name();
@@ -436,8 +408,8 @@ int worker_loop(Comm& comm, const SweepOptions& o) {
       pool.signal_all(sig);
       asking = false;
     }
-    if (g_stop && !stop) {
-      stop = g_stop;
+    if (process::StopSignals::received() && !stop) {
+      stop = process::StopSignals::received();
       pool.signal_all(stop);
       asking = false;
     }
@@ -525,8 +497,7 @@ bool Scheduler::prepare() {
                        runs_.back().combination.id +
                        ", or their numbers alone; `chute sweep run GRID --dry-run` lists them)");
     const std::string& id = runs_[index_of.at(name)].combination.id;
-    if (!selected.insert(id).second)
-      throw InputError("--only: run '" + id + "' is listed twice");
+    if (!selected.insert(id).second) throw InputError("--only: run '" + id + "' is listed twice");
     only_.push_back(index_of.at(name));
   }
 
@@ -597,7 +568,7 @@ bool Scheduler::prepare() {
     log("waiting (up to " + seconds_text(o_.lock_wait_seconds) + ") for " + std::to_string(n_busy) +
         " runs still running from an earlier start to stop");
     const auto t0 = Clock::now();
-    while (n_busy && !g_stop &&
+    while (n_busy && !process::StopSignals::received() &&
            std::chrono::duration<double>(Clock::now() - t0).count() < o_.lock_wait_seconds) {
       sleep_for(0.2);
       n_busy = 0;
@@ -832,7 +803,7 @@ void Scheduler::finished(const Result& res) {
   write_record(paths_.record(id), r);
   v.record = r;
   log("finish " + id + where(res.rank) + " after " + seconds_text(res.wall) + ": " + what.str());
-  if (v.status == RunStatus::Failed && !g_stop) {
+  if (v.status == RunStatus::Failed && !process::StopSignals::received()) {
     const Decision d = decide_run(res.index, f);
     if (d.action == Action::Stiffen) {
       decisions_[res.index] = d;
@@ -876,8 +847,8 @@ SweepResult Scheduler::run() {
     return make_job(i);
   };
   while (true) {
-    if (g_stop && !stop) {
-      stop = g_stop;
+    if (process::StopSignals::received() && !stop) {
+      stop = process::StopSignals::received();
       log(std::string(signal_name(stop)) +
           ": stopping; the running runs checkpoint and stop (rerun the same command to resume)");
       pool.signal_all(stop);
@@ -952,7 +923,7 @@ SweepResult run_sweep(const SweepOptions& o) {
   }
 #endif
   Comm comm(want_mpi);
-  SignalGuard signals;
+  process::StopSignals signals;
   if (comm.rank() != 0) {
     const int go = comm.bcast(0);
     SweepResult r;

@@ -3,7 +3,6 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -230,12 +229,6 @@ RunStatus outcome_status(int exit_code, const RunFileState& after) {
   if (exit_code == 0 && after.readable && after.state == "running")
     return RunStatus::Interrupted; // --stop-after
   return RunStatus::Failed;
-}
-
-int exit_code_of(int wait_status) noexcept {
-  if (WIFEXITED(wait_status)) return WEXITSTATUS(wait_status);
-  if (WIFSIGNALED(wait_status)) return 128 + WTERMSIG(wait_status);
-  return -1;
 }
 
 bool lock_held(const fs::path& path) {

@@ -21,10 +21,8 @@ struct ChildSpec {
   int threads = 0;               ///< > 0: OMP_NUM_THREADS in the child's environment
 };
 
-/// The running executable (readlink /proc/self/exe).
-std::string self_exe();
-
-/// Starts a child; returns its pid. Throws RunError when it cannot be started.
+/// Starts a child (chute/process/child.hpp); returns its pid. Throws RunError when it cannot be
+/// started.
 pid_t spawn_child(const ChildSpec& spec);
 
 /// `chute sweep _exec PARENT LOCK -- ARGS...`: the child side described above. Returns only on

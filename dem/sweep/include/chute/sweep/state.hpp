@@ -112,9 +112,6 @@ RunStatus current_status(const RunFileState& file, const std::optional<RunRecord
 /// run file says now.
 RunStatus outcome_status(int exit_code, const RunFileState& after);
 
-/// Exit code of a waitpid status: the exit status, or 128 + signal when killed.
-int exit_code_of(int wait_status) noexcept;
-
 /// True when some process holds an flock on `path` (the file is not created).
 bool lock_held(const std::filesystem::path& path);
 

@@ -1,0 +1,44 @@
+#pragma once
+// Child processes: the one place that starts and waits for them (posix_spawn, waitpid). The
+// sweep runs each grid point as a child `chute dem run` (chute/sweep/process.hpp), the demo runs
+// `chute calibrate` and `chute compare` as children; both go through here.
+#include <sys/types.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace chute::process {
+
+struct Command {
+  std::string program;           ///< the file to execute
+  std::vector<std::string> argv; ///< argv[0] first
+  std::vector<std::string> env;  ///< the whole environment, NAME=value
+  std::string out;               ///< stdout goes to this file (stdin is /dev/null)
+  std::string err;               ///< stderr goes to this file; empty: with stdout
+  bool append = false;           ///< append to out and err instead of truncating them
+  /// Start the child with the default disposition of every signal and an empty mask, whatever
+  /// this process has installed or ignores.
+  bool default_signals = false;
+};
+
+/// The running executable (readlink /proc/self/exe).
+std::string self_exe();
+
+/// This process's environment, NAME=value.
+std::vector<std::string> environment();
+
+/// Starts `c`; returns its pid, or -1 with the reason in `why` when it cannot be started.
+pid_t spawn(const Command& c, std::string& why);
+
+/// Exit code of a waitpid status: the exit status, or 128 + signal when killed; -1 otherwise.
+int exit_code_of(int wait_status) noexcept;
+
+/// Waits for `pid` to end; returns its exit code (exit_code_of), -1 when it cannot be waited for.
+int wait_exit_code(pid_t pid) noexcept;
+
+/// The exit code of `pid` if it has ended (-1 when it cannot be waited for), nothing while it
+/// runs. Does not block.
+std::optional<int> poll_exit_code(pid_t pid) noexcept;
+
+} // namespace chute::process
