@@ -4,7 +4,9 @@ target_include_directories(chute_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The engine never reads errno: without it std::sqrt is the bare (correctly rounded) instruction,
 # with no check-and-call fallback in the force loop. Results are bit for bit the same.
 target_compile_options(chute_dem PRIVATE -fno-math-errno)
-target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus CLI11::CLI11
+# No CLI11 and no process control here: the command line and signals are the executable's
+# (apps/, chute_cli, chute_process).
+target_link_libraries(chute_dem PUBLIC chute_common OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
                                        hdf5::hdf5)
 file(GLOB _cli CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_commands.cpp)
 set(CHUTE_CLI_SOURCES ${CHUTE_CLI_SOURCES} ${_cli} PARENT_SCOPE)

@@ -1,8 +1,11 @@
-// `chute dem ...`: parse, validate, call the engine, print. No physics here.
+// `chute dem ...`: parse, validate, call the engine, print. No physics here; the process control
+// of a run (signals, exit codes) is here, not in the engine.
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "chute/cli/registry.hpp"
@@ -10,9 +13,11 @@
 #include "chute/common/json.hpp"
 #include "chute/dem/collide.hpp"
 #include "chute/dem/io/export.hpp"
-#include "chute/dem/run_driver.hpp"
+#include "chute/dem/run_info.hpp"
+#include "chute/dem/run_session.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/dem/units.hpp"
+#include "chute/process/stop_signals.hpp"
 
 namespace chute::cli {
 namespace {
@@ -90,17 +95,69 @@ void add_collide(CLI::App& dem) {
   });
 }
 
+/// `chute dem run`: SIGINT and SIGTERM stop the run at a whole step with a checkpoint, from its
+/// first step on; then the report, and exit 128 + signal when a signal stopped it.
+void run(const dem::RunOptions& options, dem::RunControl control) {
+  std::optional<process::StopSignals> signals;
+  control.stop_request = process::StopSignals::flag();
+  control.on_start = [&signals] { signals.emplace(); };
+  const dem::RunOutcome r = dem::run_scene(options, control);
+  signals.reset();
+  std::ostringstream os;
+  os << std::setprecision(6);
+  if (r.interrupted_by) {
+    os << "chute dem run: interrupted by " << dem::interruption_name(r.interrupted_by)
+       << " at t = " << r.time << "; checkpoint written to " << r.path
+       << " (continue with: chute dem run --resume " << r.path << ")\n";
+    std::cout << os.str() << std::flush;
+    if (r.interrupted_by > 0) std::exit(128 + r.interrupted_by);
+    return;
+  }
+  os << "chute dem run: " << r.state << " at t = " << r.time << " (" << r.step << " steps)\n"
+     << "  V_L = " << r.v_l;
+  if (std::isfinite(r.v_l_stderr)) os << " +- " << r.v_l_stderr;
+  os << "\n  steady: "
+     << (r.steady ? "yes, since t = " + std::to_string(r.steady_since)
+                  : std::string("no (marked \"not steady\")"))
+     << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints
+     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
+  std::cout << os.str();
+}
+
 void add_run(CLI::App& dem) {
-  auto o = std::make_shared<dem::RunOptions>();
+  struct Opts {
+    dem::RunOptions run;
+    dem::RunControl control;
+  };
+  auto o = std::make_shared<Opts>();
   auto* c = dem.add_subcommand("run", "Run a chute scene (no SCENE: the embedded default, the "
                                       "paper's geometry at H = 6, theta = 27 deg)");
-  c->add_option("scene", o->scene_path, "scene file (TOML)");
-  c->add_option("-o,--output", o->output, "run file (HDF5)");
-  c->add_option("--set", o->overrides, "override a scene key: key=value (repeatable)");
-  c->add_option("--threads", o->threads, "OpenMP threads (overrides run.threads)");
-  c->add_option("--resume", o->resume, "continue the run in this file");
-  c->add_flag("--quiet", o->quiet, "no progress output");
-  c->callback([o] { dem::run_command(*o); });
+  c->add_option("scene", o->run.scene_path, "scene file (TOML)");
+  c->add_option("-o,--output", o->run.output, "run file (HDF5)");
+  c->add_option("--set", o->run.overrides, "override a scene key: key=value (repeatable)");
+  c->add_option("--threads", o->run.threads, "OpenMP threads (overrides run.threads)");
+  c->add_option("--resume", o->run.resume, "continue the run in this file");
+  c->add_flag("--quiet", o->run.quiet, "no progress output");
+  c->add_option("--progress-interval", o->control.progress_interval_s,
+                "seconds between progress lines off a terminal (default: run.progress_interval)");
+  c->add_flag("--overwrite", o->control.overwrite, "replace an existing output file");
+  c->add_option(
+      "--stop-after", o->control.stop_after_time,
+      "checkpoint and stop at this simulated time, as on SIGTERM (testing, batch slices)");
+  c->callback([o] { run(o->run, o->control); });
+}
+
+void add_info(CLI::App& dem) {
+  struct Opts {
+    std::string path;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c =
+      dem.add_subcommand("info", "Describe a run file: scene, state, duration, summary numbers");
+  c->add_option("run", o->path, "run file (HDF5)")->required();
+  c->add_flag("--json", o->json, "print JSON");
+  c->callback([o] { std::cout << dem::run_info(o->path, o->json); });
 }
 
 void add_export(CLI::App& dem) {
@@ -179,7 +236,7 @@ void add_dem_commands(CLI::App& app) {
   add_collide(*dem);
   add_keys(*dem);
   add_export(*dem);
-  dem::add_more_dem_commands(*dem);
+  add_info(*dem);
 }
 
 } // namespace chute::cli

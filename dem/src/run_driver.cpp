@@ -6,7 +6,7 @@
 // an interrupted and resumed run takes its measurements on exactly the same steps as one that
 // never stopped; measuring a step (StepTally) changes no force, so the trajectories are equal
 // bit for bit, on any number of threads (the force loop sums every force in one fixed order).
-#include "chute/dem/run_driver.hpp"
+#include "chute/dem/run_session.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -28,7 +28,6 @@
 #include <toml++/toml.h>
 
 #include "chute/common/error.hpp"
-#include "chute/common/json.hpp"
 #include "chute/common/provenance.hpp"
 #include "chute/common/version.hpp"
 #include "chute/dem/diagnostics/diagnostics.hpp"
@@ -36,7 +35,6 @@
 #include "chute/dem/io/h5.hpp"
 #include "chute/dem/run_continuation.hpp"
 #include "chute/dem/run_progress.hpp"
-#include "chute/dem/run_session.hpp"
 #include "chute/dem/run_steady.hpp"
 #include "chute/dem/run_tripwire.hpp"
 #include "chute/dem/statistics.hpp"
@@ -56,37 +54,6 @@ constexpr std::uint64_t kOverlapCheckEvery = 64;
 constexpr std::uint64_t kGrainCheckEvery = 8;
 /// Steps between clock reads (progress, wall-clock checkpoints).
 constexpr std::uint64_t kClockEvery = 32;
-
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_stop_signal(int s) {
-  g_signal = s;
-}
-
-// Installs SIGINT/SIGTERM handlers that only set a flag; the loop checkpoints and stops.
-class SignalGuard {
-public:
-  explicit SignalGuard(bool on) : on_(on) {
-    g_signal = 0;
-    if (!on_) return;
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~SignalGuard() {
-    if (!on_) return;
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
-private:
-  bool on_;
-  struct sigaction old_int_ {
-  }, old_term_{};
-};
 
 std::string signal_name(int s) {
   return s == SIGINT    ? "SIGINT"
@@ -163,7 +130,8 @@ std::uint64_t steps_of(double interval, double dt) {
 
 class Driver {
 public:
-  Driver(const RunOptions& o, const RunControl& c) : opt_(o), ctl_(c) {}
+  Driver(const RunOptions& o, const RunControl& c)
+      : opt_(o), ctl_(c), stop_(c.stop_request ? c.stop_request : &no_stop_) {}
   RunOutcome run();
 
 private:
@@ -210,6 +178,8 @@ private:
   RunOutcome out_;
   std::chrono::steady_clock::time_point last_commit_;
   double output_seconds_ = 0;
+  volatile std::sig_atomic_t no_stop_ = 0;
+  const volatile std::sig_atomic_t* stop_; // a signal number once asked to stop (RunControl)
 };
 
 double Driver::target_time() const {
@@ -911,7 +881,7 @@ RunOutcome Driver::run() {
                       : "resuming " + path_ + " at t = " + std::to_string(sim_->time()))
               << ", N = " << N << ", theta = " << s.angle_deg() << " deg, dt = " << dt << ", mode "
               << s.mode << ", force loop " << sim_->force_loop_name() << " -> " << path_ << "\n";
-  SignalGuard signals(ctl_.handle_signals);
+  if (ctl_.on_start) ctl_.on_start();
   out_.path = path_;
   const std::uint64_t start_step = sim_->step_count();
   if (opt_.resume.empty()) commit("running", false); // the file exists from the start
@@ -951,7 +921,7 @@ RunOutcome Driver::run() {
     const bool checkpoint_step = n_ckpt_ && k % n_ckpt_ == 0;
     const bool clock_step = k % kClockEvery == 0;
     const bool watched = measure_step || ctl_.after_step || grain_check || snapshot_step ||
-                         checkpoint_step || clock_step || g_signal != 0 ||
+                         checkpoint_step || clock_step || *stop_ != 0 ||
                          (ctl_.stop_after_time >= 0 && sim_->time_at(k) >= ctl_.stop_after_time);
     sim_->step(measure_step ? &tally : nullptr, sample && want_records ? &records : nullptr,
                !watched);
@@ -984,7 +954,7 @@ RunOutcome Driver::run() {
     if (k == ds_.end_step && refuse_drifting_average(k) && !opt_.quiet)
       std::cerr << "\nchute dem run: the average since t = " << ds_.rejected_steady.back()
                 << " drifted (V_L); the steady state is refused, the run goes on\n";
-    const bool stop_now = (g_signal != 0 && !sim_->open()) ||
+    const bool stop_now = (*stop_ != 0 && !sim_->open()) ||
                           (ctl_.stop_after_time >= 0 && sim_->time() >= ctl_.stop_after_time);
     bool checkpoint = checkpoint_step && k < ds_.end_step;
     if (clock_step || stop_now) {
@@ -1001,7 +971,7 @@ RunOutcome Driver::run() {
       progress.update(ps);
     }
     if (stop_now) {
-      out_.interrupted_by = g_signal != 0 ? int(g_signal) : -1;
+      out_.interrupted_by = *stop_ != 0 ? int(*stop_) : -1;
       ds_.wall_seconds = wall_before + wall_now();
       commit("running", false);
       progress.finish();
@@ -1042,162 +1012,8 @@ RunOutcome run_scene(const RunOptions& options, const RunControl& control) {
   return d.run();
 }
 
-RunControl& cli_run_control() {
-  static RunControl c;
-  return c;
-}
-
-void run_command(const RunOptions& o) {
-  const RunOutcome r = run_scene(o, cli_run_control());
-  std::ostringstream os;
-  os << std::setprecision(6);
-  if (r.interrupted_by) {
-    os << "chute dem run: interrupted by " << signal_name(r.interrupted_by) << " at t = " << r.time
-       << "; checkpoint written to " << r.path << " (continue with: chute dem run --resume "
-       << r.path << ")\n";
-    std::cout << os.str() << std::flush;
-    if (r.interrupted_by > 0) std::exit(128 + r.interrupted_by);
-    return;
-  }
-  os << "chute dem run: " << r.state << " at t = " << r.time << " (" << r.step << " steps)\n"
-     << "  V_L = " << r.v_l;
-  if (std::isfinite(r.v_l_stderr)) os << " +- " << r.v_l_stderr;
-  os << "\n  steady: "
-     << (r.steady ? "yes, since t = " + std::to_string(r.steady_since)
-                  : std::string("no (marked \"not steady\")"))
-     << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints
-     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
-  std::cout << os.str();
-}
-
-std::string run_info(const std::string& path, bool json) {
-  const runfile::RunSummary s = runfile::read_run_summary(path); // clear errors, never a crash
-  h5::Quiet quiet;
-  h5::Handle f = h5::open_file(path, false);
-  std::string scene_text, origin, code_version, start, end, trip_msg, interrupted;
-  double t_ckpt = kNaN, dt = kNaN;
-  long long grains = -1, snaps = 0, series = 0;
-  if (h5::exists(f.id(), "scene")) {
-    h5::Handle g = h5::open_group(f.id(), "scene");
-    if (h5::exists(g.id(), "toml")) scene_text = h5::read_text(g.id(), "toml");
-    h5::read_attr(g.id(), "origin", origin);
-    h5::read_attr(g.id(), "grains", grains);
-  }
-  if (h5::exists(f.id(), "provenance")) {
-    h5::Handle g = h5::open_group(f.id(), "provenance");
-    h5::read_attr(g.id(), "code_version", code_version);
-    h5::read_attr(g.id(), "start_time", start);
-    h5::read_attr(g.id(), "end_time", end);
-  }
-  if (h5::exists(f.id(), "parameters")) {
-    h5::Handle g = h5::open_group(f.id(), "parameters");
-    h5::read_attr(g.id(), "dt", dt);
-  }
-  if (h5::exists(f.id(), "checkpoint")) {
-    h5::Handle g = h5::open_group(f.id(), "checkpoint");
-    h5::read_attr(g.id(), "time", t_ckpt);
-    if (h5::exists(g.id(), "driver")) {
-      h5::Handle d = h5::open_group(g.id(), "driver");
-      h5::read_attr(d.id(), "interrupted_by", interrupted);
-    }
-  }
-  if (h5::exists(f.id(), "tripwire")) {
-    h5::Handle g = h5::open_group(f.id(), "tripwire");
-    h5::read_attr(g.id(), "message", trip_msg);
-  }
-  if (h5::exists(f.id(), "particles/all/position/time"))
-    snaps = static_cast<long long>(h5::read<double>(f.id(), "particles/all/position/time").size());
-  if (h5::exists(f.id(), "observables/V_L/time"))
-    series = static_cast<long long>(h5::read<double>(f.id(), "observables/V_L/time").size());
-
-  std::ostringstream os;
-  if (json) {
-    os << "{\"path\": " << json_string(path)
-       << ", \"format\": \"chute-run\", \"state\": " << json_string(s.state)
-       << ", \"steady\": " << (s.steady ? "true" : "false")
-       << ", \"steady_since\": " << json_number(s.steady_since)
-       << ", \"regime\": " << json_string(s.regime)
-       << ", \"regime_at_run\": " << json_string(s.regime_at_run)
-       << ", \"regime_classified_by\": " << json_string(s.regime_classified_by)
-       << ", \"duration\": " << json_number(s.duration) << ", \"holdup\": " << json_number(s.holdup)
-       << ", \"angle_deg\": " << json_number(s.angle_deg)
-       << ", \"length\": " << json_number(s.length) << ", \"width\": " << json_number(s.width)
-       << ", \"grain_friction\": " << json_number(s.grain_friction)
-       << ", \"wall_friction\": " << json_number(s.wall_friction)
-       << ", \"stiffness\": " << json_number(s.stiffness) << ", \"grains\": " << grains
-       << ", \"dt\": " << json_number(dt) << ", \"checkpoint_time\": " << json_number(t_ckpt)
-       << ", \"snapshots\": " << snaps << ", \"series_samples\": " << series
-       << ", \"code_version\": " << json_string(code_version)
-       << ", \"start_time\": " << json_string(start) << ", \"end_time\": " << json_string(end)
-       << ", \"interrupted_by\": " << json_string(interrupted)
-       << ", \"tripwire\": " << json_string(trip_msg);
-    for (const auto& [k, v] : s.scalars)
-      os << ", " << json_string(k) << ": " << json_number(v.value) << ", "
-         << json_string(k + "_stderr") << ": " << json_number(v.stderr_);
-    os << ", \"scene_origin\": " << json_string(origin)
-       << ", \"scene\": " << json_string(scene_text) << "}\n";
-    return os.str();
-  }
-  os << std::setprecision(6);
-  os << path << ": chute run, state " << s.state;
-  if (!interrupted.empty() && s.state == "running")
-    os << " (interrupted by " << interrupted << "; resume with chute dem run --resume " << path
-       << ")";
-  os << "\n  duration     " << s.duration << " (checkpoint at t = " << t_ckpt << ", dt = " << dt
-     << ")\n"
-     << "  steady       "
-     << (s.steady ? "yes, since t = " + std::to_string(s.steady_since)
-                  : std::string("no (not steady)"))
-     << "\n  regime       " << s.regime
-     << (s.regime_at_run.empty()
-             ? std::string()
-             : " (classified again at export; the run wrote " + s.regime_at_run + ")")
-     << "\n  grains       " << grains << "\n  geometry     H = " << s.holdup
-     << ", theta = " << s.angle_deg << " deg, L = " << s.length
-     << ", W = " << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic"))
-     << "\n  friction     grain " << s.grain_friction << ", wall " << s.wall_friction
-     << "; stiffness " << s.stiffness << "\n  output       " << series << " series samples, "
-     << snaps << " snapshots\n  code         " << code_version << ", " << start << " .. " << end
-     << "\n";
-  if (!trip_msg.empty()) os << "  tripwire     " << trip_msg << "\n";
-  os << "  summary:\n";
-  for (const auto& [k, v] : s.scalars) {
-    os << "    " << std::left << std::setw(16) << k << " " << v.value;
-    if (std::isfinite(v.stderr_)) os << " +- " << v.stderr_;
-    os << "\n";
-  }
-  os << "  scene (" << origin << "):\n";
-  std::istringstream in(scene_text);
-  for (std::string line; std::getline(in, line);) os << "    " << line << "\n";
-  return os.str();
-}
-
-void add_more_dem_commands(CLI::App& dem) {
-  CLI::App* run = nullptr;
-  try {
-    run = dem.get_subcommand("run");
-  } catch (const CLI::OptionNotFound&) {
-  }
-  if (run) {
-    RunControl& c = cli_run_control();
-    run->add_option(
-        "--progress-interval", c.progress_interval_s,
-        "seconds between progress lines off a terminal (default: run.progress_interval)");
-    run->add_flag("--overwrite", c.overwrite, "replace an existing output file");
-    run->add_option(
-        "--stop-after", c.stop_after_time,
-        "checkpoint and stop at this simulated time, as on SIGTERM (testing, batch slices)");
-  }
-  struct InfoOpts {
-    std::string path;
-    bool json = false;
-  };
-  auto o = std::make_shared<InfoOpts>();
-  auto* c =
-      dem.add_subcommand("info", "Describe a run file: scene, state, duration, summary numbers");
-  c->add_option("run", o->path, "run file (HDF5)")->required();
-  c->add_flag("--json", o->json, "print JSON");
-  c->callback([o] { std::cout << run_info(o->path, o->json); });
+std::string interruption_name(int interrupted_by) {
+  return signal_name(interrupted_by);
 }
 
 } // namespace chute::dem

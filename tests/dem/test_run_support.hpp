@@ -31,11 +31,9 @@ inline dem::RunOptions run_options(const fs::path& out, std::vector<std::string>
   return o;
 }
 
-/// A run control that leaves the process's signal handlers alone.
+/// The run control of an in-process run: no hooks (the library installs no signal handlers).
 inline dem::RunControl quiet_control() {
-  dem::RunControl c;
-  c.handle_signals = false;
-  return c;
+  return {};
 }
 
 /// A whole dataset of a run file.

@@ -43,7 +43,6 @@ TripInfo trip_with(const fs::path& out, std::function<void(dem::Particles&)> dam
   o.overrides = test::tiny_channel(1);
   o.quiet = true;
   dem::RunControl c;
-  c.handle_signals = false;
   c.after_step = [&](dem::Simulation& sim, std::uint64_t step) {
     if (step == 64) {
       damage(sim.particles_mut());

@@ -40,7 +40,7 @@
 #include "chute/common/error.hpp"
 #include "chute/dem/contact/coefficients.hpp"
 #include "chute/dem/io/h5.hpp"
-#include "chute/dem/run_session.hpp"
+#include "chute/dem/run_info.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/runfile/summary.hpp"
 

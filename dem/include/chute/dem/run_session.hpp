@@ -1,6 +1,6 @@
 #pragma once
 // The production run behind `chute dem run` as a library call, so tests can drive it in
-// process (hooks, interruption) and the CLI is a thin wrapper (run_driver.hpp).
+// process (hooks, interruption) and the CLI is a thin wrapper (dem/apps/dem_commands.cpp).
 //
 // Run file: RUN.h5 (layout in docs/runs.md, "Run file layout"), rewritten atomically at every
 // checkpoint: the new file is written as RUN.h5.tmp, flushed, fsync'ed and renamed over RUN.h5,
@@ -9,22 +9,38 @@
 //
 // Exit protocol of the CLI: 0 finished; 1 tripped or failed (RunError); 2 bad input;
 // 130 / 143 interrupted by SIGINT / SIGTERM after writing a checkpoint (128 + signal, the
-// shell's convention, so a batch script can tell "resume me" from "done").
+// shell's convention, so a batch script can tell "resume me" from "done"). The library installs
+// no signal handler: the CLI does (RunControl::on_start) and passes the flag they set.
+#include <csignal>
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
-#include "chute/dem/run_driver.hpp"
 #include "chute/dem/simulation.hpp"
 
 namespace chute::dem {
+
+struct RunOptions {
+  std::string scene_path;
+  std::string output;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  std::string resume;
+  bool quiet = false;
+};
 
 struct RunControl {
   double progress_interval_s = -1; ///< < 0: the scene's run.progress_interval
   bool overwrite = false;          ///< replace an existing output file
   double stop_after_time = -1;     ///< >= 0: act as on SIGTERM once t >= this (tests, --stop-after)
-  bool handle_signals = true;      ///< install SIGINT/SIGTERM handlers for the run
+  /// A signal number, set asynchronously (a signal handler), that stops the run at the next
+  /// whole step with a checkpoint; null: only stop_after_time stops it early.
+  const volatile std::sig_atomic_t* stop_request = nullptr;
+  /// Called once, when the run is set up, before its first write and first step (the CLI
+  /// installs its SIGINT/SIGTERM handlers here: during setup a signal keeps its default effect).
+  std::function<void()> on_start;
   /// Test hook, called after every step before the tripwires (e.g. inject a NaN).
   std::function<void(Simulation&, std::uint64_t step)> after_step;
 };
@@ -46,10 +62,8 @@ struct RunOutcome {
 /// Runs (or resumes) a scene. Throws InputError (bad input) or RunError (tripwire, I/O).
 RunOutcome run_scene(const RunOptions& options, const RunControl& control = {});
 
-/// The options the CLI adds to `chute dem run` (add_more_dem_commands).
-RunControl& cli_run_control();
-
-/// `chute dem info`: the text or JSON description of a run file (throws InputError).
-std::string run_info(const std::string& path, bool json);
+/// What RunOutcome::interrupted_by names: "SIGINT", "SIGTERM", "signal N", or "--stop-after"
+/// (negative: stop_after_time).
+std::string interruption_name(int interrupted_by);
 
 } // namespace chute::dem
