@@ -10,7 +10,7 @@ void add_dem_commands(CLI::App& app);       // dem/apps/dem_commands.cpp
 void add_calibrate_commands(CLI::App& app); // calibration/apps/calibrate_commands.cpp
 void add_continuum_commands(CLI::App& app); // continuum/apps/continuum_commands.cpp
 void add_sweep_commands(CLI::App& app);     // dem/apps/sweep_commands.cpp
-void add_demo_commands(CLI::App& app);      // dem/apps/demo_commands.cpp (called by chute.cpp)
+void add_demo_commands(CLI::App& app);      // continuum/apps/demo_commands.cpp (by chute.cpp)
 
 inline std::vector<std::function<void(CLI::App&)>> registry() {
   return {add_dem_commands, add_calibrate_commands, add_continuum_commands, add_sweep_commands};

@@ -9,6 +9,9 @@
 // the tolerance say: the demo reports them), 1 when a step of the pipeline broke (no run
 // finished, a child crashed, a notebook failed), 2 bad usage, 128 + signal when stopped (rerun
 // to resume).
+//
+// It drives every part, so it sits with the pipeline's last stage; like every apps/ file it is
+// compiled into the executable only, never into a part's library.
 #include <unistd.h>
 
 #include <algorithm>
