@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,13 @@ struct ClosureArgs : FrictionArgs {
   double slip_min_fr = 2.0;
 };
 
+/// A constant as the reports print it (the stream's default format).
+std::string text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
 double parse_number(const std::string& key, const std::string& text, const std::string& allowed) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
@@ -58,7 +66,7 @@ FitOptions fit_options(const CommonArgs& a) {
   return o;
 }
 
-// mu_sat: explicit value, free, or the runs' wall friction (else the paper's 0.593).
+// mu_sat: explicit value, free, or the runs' wall friction (else the paper's mu_sat).
 std::optional<double> resolve_mu_sat(const FrictionArgs& a, const InputSet& in,
                                      std::string& source) {
   if (a.mu_sat == "free") {
@@ -77,7 +85,8 @@ std::optional<double> resolve_mu_sat(const FrictionArgs& a, const InputSet& in,
     source = "fixed at the runs' wall_friction";
     return wf;
   }
-  source = "fixed at the paper's wall friction 0.593 (the inputs record none)";
+  source =
+      "fixed at the paper's wall friction " + text(paper::mu_sat) + " (the inputs record none)";
   return paper::mu_sat;
 }
 
@@ -113,7 +122,8 @@ PaperValues paper_line(double slope, double intercept) {
   return {{"slope", slope}, {"intercept", intercept}};
 }
 PaperValues paper_wall_load() {
-  return {{"c0", paper::wall_c0}, {"c1", paper::wall_c1}, {"phi", paper::wall_phi}};
+  const laws::WallLoad hydrostatic; // the paper gives none: its defaults
+  return {{"c0", hydrostatic.c0}, {"c1", hydrostatic.c1}, {"phi", hydrostatic.phi}};
 }
 
 void note_unsteady(const InputSet& in) {
@@ -249,8 +259,9 @@ void run_scaling(const ScalingArgs& a) {
   if (a.json) {
     std::cout << j.str() << "\n";
   } else {
-    std::cout << "V_L = H^alpha (a + b sin theta)  (paper: A = 147, B = -48 as printed; taken "
-                 "swapped, a = -48, b = 147)\n";
+    std::cout << "V_L = H^alpha (a + b sin theta)  (paper: A = " << paper::printed_a
+              << ", B = " << paper::printed_b << " as printed; taken swapped, a = " << paper::a
+              << ", b = " << paper::b << ")\n";
     print_fit(std::cout, r, paper_scaling());
     print_skipped(std::cout, in.skipped);
   }
@@ -366,7 +377,8 @@ void add_calibrate_commands(CLI::App& app) {
                                              "to basal and side-wall friction");
   add_common(fr, *fa);
   fr->add_option("--mu-sat", fa->mu_sat,
-                 "free, or a fixed value (default: the runs' wall_friction, else 0.593)");
+                 "free, or a fixed value (default: the runs' wall_friction, else " +
+                     text(paper::mu_sat) + ")");
   fr->add_option("--boundary", fa->boundary, "both, basal or wall")
       ->check(CLI::IsMember({"both", "basal", "wall"}))
       ->capture_default_str();
@@ -390,7 +402,8 @@ void add_calibrate_commands(CLI::App& app) {
   add_common(cl, *ca);
   cl->add_option("-o,--output", ca->output, "calibration file to write (TOML)")->required();
   cl->add_option("--mu-sat", ca->mu_sat,
-                 "free, or a fixed value (default: the runs' wall_friction, else 0.593)");
+                 "free, or a fixed value (default: the runs' wall_friction, else " +
+                     text(paper::mu_sat) + ")");
   cl->add_option("--start", ca->start, "friction starting values mu_min,fr0[,mu_sat]")
       ->delimiter(',');
   cl->add_option("--slip-min-fr", ca->slip_min_fr,

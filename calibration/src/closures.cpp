@@ -268,7 +268,10 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
     c.alpha_used = c.scaling->value("alpha");
   } else {
     c.alpha_used = paper::alpha;
-    c.notes.push_back("boundary velocities use the paper's alpha = 0.2 (no usable scaling fit)");
+    std::ostringstream a;
+    a << paper::alpha;
+    c.notes.push_back("boundary velocities use the paper's alpha = " + a.str() +
+                      " (no usable scaling fit)");
   }
 
   // 3. boundary velocities, slip; 4. wall load. Without data these are absent (noted).

@@ -347,8 +347,9 @@ CalibrationOutcome calibrate(const Layout& l, const std::vector<std::string>& ru
   const auto lines = verdict_lines(l.calibrate_log);
   std::cout << (lines.empty() ? "." : ":") << "\n";
   for (const auto& line : lines) std::cout << "    " << line << "\n";
-  std::cout << "  Going on with the paper's constants (as --calib paper): mu_min 0.22, Fr0 5.46, "
-               "mu_sat 0.593, ...\n";
+  std::cout << "  Going on with the paper's constants (as --calib paper): mu_min "
+            << calibration::paper::mu_min << ", Fr0 " << calibration::paper::fr0 << ", mu_sat "
+            << calibration::paper::mu_sat << ", ...\n";
   calibration::Closures none;
   none.notes.push_back(
       "chute demo: the closures could not be fitted to the demo's short runs (see "

@@ -11,11 +11,7 @@
 namespace chute::continuum {
 namespace {
 
-constexpr const char* kHydrostaticNote =
-    "wall_load: hydrostatic default lambda = H/(phi W), phi = 0.6, c0 = 1, c1 = 0";
-constexpr const char* kRheologyNote =
-    "rheology: default mu(I) (mu_s 0.38, mu_2 0.64, I0 0.279, eps 1e-3; used by the transverse "
-    "model only)";
+namespace paper = chute::laws::paper;
 
 std::string fmt(double v) {
   std::ostringstream os;
@@ -23,6 +19,16 @@ std::string fmt(double v) {
   os << v;
   return os.str();
 }
+
+std::string hydrostatic_note() {
+  const chute::laws::WallLoad w;
+  return "wall_load: hydrostatic default lambda = H/(phi W), phi = " + fmt(w.phi) +
+         ", c0 = " + fmt(w.c0) + ", c1 = " + fmt(w.c1);
+}
+
+constexpr const char* kRheologyNote =
+    "rheology: default mu(I) (mu_s 0.38, mu_2 0.64, I0 0.279, eps 1e-3; used by the transverse "
+    "model only)";
 
 // One table of a calibration file, with the file name for messages.
 struct Table {
@@ -137,19 +143,18 @@ void check_keys(const toml::table& root, const std::string& path) {
 Calibration paper_calibration() {
   Calibration c;
   c.source = "paper";
-  // Paper sec. 6, eq. (fit): one mu(Fr) for base and side walls, mu_g = 0.593 the saturation.
-  c.friction_basal = {0.22, 0.593, 5.46};
+  // The paper's constants (chute/laws/paper.hpp): one mu(Fr) for base and side walls, the V_L
+  // law with A and B swapped, V_b = V_w = V_L / H^alpha, the slip law.
+  c.friction_basal = {paper::mu_min, paper::mu_sat, paper::fr0};
   c.friction_wall = c.friction_basal;
-  // Paper sec. 3: V_L = H^0.2 (A + B sin theta); printed A = 147, B = -48, taken swapped.
-  c.scaling = {0.2, -48.0, 147.0};
-  // Paper eq. (vbw_eq): V_b = V_w = V_L / H^0.2.
-  c.basal_velocity = {1.0, 0.0, 0.2};
-  c.wall_velocity = {1.0, 0.0, 0.2};
-  c.slip = {9.95, -18.5};
+  c.scaling = {paper::alpha, paper::a, paper::b};
+  c.basal_velocity = {paper::boundary_slope, paper::boundary_intercept, paper::alpha};
+  c.wall_velocity = c.basal_velocity;
+  c.slip = {paper::slip_slope, paper::slip_intercept};
   c.wall_load = {}; // hydrostatic
-  c.notes = {"paper: scaling constants A, B taken swapped (a = -48, b = 147) so V_L rises with "
-             "theta",
-             kHydrostaticNote, kRheologyNote};
+  c.notes = {"paper: scaling constants A, B taken swapped (a = " + fmt(paper::a) +
+                 ", b = " + fmt(paper::b) + ") so V_L rises with theta",
+             hydrostatic_note(), kRheologyNote};
   return c;
 }
 
@@ -185,7 +190,8 @@ Calibration read_calibration(const std::string& path) {
   if (const auto* t = table("friction")) {
     c.friction_basal = c.friction_wall = read_friction({t, path, "friction"});
   } else {
-    c.notes.emplace_back("friction: absent; paper default mu_min 0.22, fr0 5.46, mu_sat 0.593");
+    c.notes.emplace_back("friction: absent; paper default mu_min " + fmt(paper::mu_min) + ", fr0 " +
+                         fmt(paper::fr0) + ", mu_sat " + fmt(paper::mu_sat));
   }
   if (const auto* t = table("friction_basal"))
     c.friction_basal = read_friction({t, path, "friction_basal"});
@@ -198,8 +204,8 @@ Calibration read_calibration(const std::string& path) {
     c.scaling.a = s.number("a");
     c.scaling.b = s.number("b");
   } else {
-    c.notes.emplace_back(
-        "scaling: absent; paper default (alpha 0.2, a -48, b 147), reference only");
+    c.notes.emplace_back("scaling: absent; paper default (alpha " + fmt(paper::alpha) + ", a " +
+                         fmt(paper::a) + ", b " + fmt(paper::b) + "), reference only");
   }
 
   if (const auto* t = table("boundary_velocity")) {
@@ -210,8 +216,9 @@ Calibration read_calibration(const std::string& path) {
     c.wall_velocity = {s.number_in("wall_slope", 1e-9, 1e9, "(0, 1e9]"), s.number("wall_intercept"),
                        alpha};
   } else {
-    c.notes.emplace_back(
-        "boundary_velocity: absent; paper default V_b = V_w = V_L / H^0.2 (slope 1, intercept 0)");
+    c.notes.emplace_back("boundary_velocity: absent; paper default V_b = V_w = V_L / H^" +
+                         fmt(paper::alpha) + " (slope " + fmt(paper::boundary_slope) +
+                         ", intercept " + fmt(paper::boundary_intercept) + ")");
   }
 
   if (const auto* t = table("slip")) {
@@ -230,7 +237,7 @@ Calibration read_calibration(const std::string& path) {
     c.wall_load.c1 = s.number_in("c1", -1e6, 1e6, "[-1e6, 1e6]");
     c.wall_load.p = s.number_in("p", -10.0, 10.0, "[-10, 10]");
   } else {
-    c.notes.emplace_back(kHydrostaticNote);
+    c.notes.emplace_back(hydrostatic_note());
   }
 
   if (const auto* t = table("rheology")) {

@@ -17,6 +17,7 @@
 #include "chute/calibration/data.hpp"
 #include "chute/calibration/gsl_raii.hpp"
 #include "chute/laws/closures.hpp"
+#include "chute/laws/paper.hpp"
 #include "chute/runfile/summary.hpp"
 
 namespace chute::calibration::testing {
@@ -27,12 +28,12 @@ inline RngPtr make_rng(unsigned long seed) {
   return r;
 }
 
-/// The paper's friction law as truth (mu_min 0.22, mu_sat 0.593, Fr0 5.46).
+/// The paper's friction law as truth.
 inline laws::WallFriction paper_law() {
   laws::WallFriction w;
-  w.mu_min = 0.22;
-  w.mu_sat = 0.593;
-  w.fr0 = 5.46;
+  w.mu_min = laws::paper::mu_min;
+  w.mu_sat = laws::paper::mu_sat;
+  w.fr0 = laws::paper::fr0;
   return w;
 }
 
@@ -53,15 +54,15 @@ inline std::vector<FrictionPoint> friction_points(const laws::WallFriction& law,
 
 struct Truth {
   laws::WallFriction friction = paper_law();
-  laws::ScalingLaw scaling{}; // alpha 0.2, a -48, b 147
+  laws::ScalingLaw scaling{}; // the paper's
   double vb_slope = 0.9, vb_intercept = 0.5, vw_slope = 0.8, vw_intercept = 0.3;
-  double slip_slope = 9.95, slip_intercept = -18.5;
+  double slip_slope = laws::paper::slip_slope, slip_intercept = laws::paper::slip_intercept;
   double c0 = 1.0, c1 = 0.1, p = 1.0, phi = 0.6;
   double width = 20.0;
   double mu_sigma = 0.01;
   double v_rel_sigma = 0.02; // relative standard error of the velocities
   double lambda_rel_sigma = 0.02;
-  double wall_friction = 0.593;
+  double wall_friction = laws::paper::mu_sat;
 };
 
 /// Run summaries on a grid of holdups and angles, every closure drawn from `truth` with noise

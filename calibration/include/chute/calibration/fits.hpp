@@ -9,18 +9,13 @@
 #include "chute/calibration/data.hpp"
 #include "chute/calibration/nlinear_fit.hpp"
 #include "chute/laws/closures.hpp"
+#include "chute/laws/paper.hpp"
 
 namespace chute::calibration {
 
-/// The paper's constants, printed alongside every fit (listed in docs/calibration.md, "The
-/// fitted laws").
-namespace paper {
-inline constexpr double mu_min = 0.22, fr0 = 5.46, mu_sat = 0.593;
-inline constexpr double alpha = 0.2, a = -48.0, b = 147.0; // a, b swapped w.r.t. the print
-inline constexpr double boundary_slope = 1.0, boundary_intercept = 0.0;
-inline constexpr double slip_slope = 9.95, slip_intercept = -9.95 * 1.86; // Fr_b = 9.95 (x - 1.86)
-inline constexpr double wall_phi = 0.6, wall_c0 = 1.0, wall_c1 = 0.0;
-} // namespace paper
+/// The paper's constants (chute/laws/paper.hpp), printed alongside every fit (listed in
+/// docs/calibration.md, "The fitted laws").
+namespace paper = laws::paper;
 
 // ---------------------------------------------------------------- 1. mu(Fr)
 /// Residual of mu(Fr) = mu_min + (mu_sat - mu_min) Fr / (Fr + Fr0) (paper, sec. 6, eq. "fit").
@@ -115,7 +110,7 @@ FitResult fit_line_gsl(const std::vector<double>& x, const std::vector<double>& 
 /// V_b (or V_w) against V_L / H^alpha (paper, eq. vbw_eq). Runs without the keys are skipped.
 FitResult fit_boundary_velocity(const std::vector<runfile::RunSummary>& runs, Boundary which,
                                 double alpha, std::vector<SkippedInput>& skipped);
-/// Fr_b against g_b / sqrt(T_b) (paper, sec. 6: Fr_b ~ 9.95 (g_b/sqrt(T_b) - 1.86)), only points
+/// Fr_b against g_b / sqrt(T_b) (paper, sec. 6: the slip law of chute/laws/paper.hpp), only points
 /// with Fr_b >= min_fr (the paper: the correlation fails below Fr ~ 2, dense flows).
 FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
                    std::vector<SkippedInput>& skipped);
@@ -126,7 +121,7 @@ FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
 /// has stderr(p) < p_free_max_rel |p|; otherwise p is fixed at 1 or 2, whichever gives the lower
 /// chi2 (the fit is then linear in c0, c1). The choice and the reason are in the warnings.
 struct WallLoadOptions {
-  double phi = 0.6;
+  double phi = laws::WallLoad{}.phi;
   double p_free_max_rel = 0.25;
   FitOptions fit;
 };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "chute/laws/closures.hpp"
+#include "chute/laws/paper.hpp"
 
 namespace chute::continuum {
 
@@ -26,8 +27,8 @@ struct Rheology {
 /// Fr_b = slope * g_b / sqrt(T_b) + intercept (paper, sec. 6). Carried for completeness; the
 /// model does not resolve g_b or T_b, so predictions do not use it.
 struct SlipLaw {
-  double slope = 9.95;
-  double intercept = -18.5;
+  double slope = chute::laws::paper::slip_slope;
+  double intercept = chute::laws::paper::slip_intercept;
 };
 
 struct Calibration {

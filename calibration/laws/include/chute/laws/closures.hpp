@@ -3,9 +3,12 @@
 // model evaluates them. Units D = m = g = 1; angles in radians.
 //
 // Paper: "High-speed confined granular flows down inclines revisited" (shared/paper), section 6
-// (sidewall and basal friction) for mu(Fr) and section 3 for the V_L scaling law.
+// (sidewall and basal friction) for mu(Fr) and section 3 for the V_L scaling law. The default
+// parameters are the paper's constants (paper.hpp).
 #include <cmath>
 #include <string>
+
+#include "chute/laws/paper.hpp"
 
 namespace chute::laws {
 
@@ -18,9 +21,9 @@ inline double froude(double velocity, double holdup, double theta) noexcept {
 /// mu_b and mu_w). Written as mu_min + (mu_sat - mu_min) Fr/(Fr + Fr0) so Fr -> 0 needs no
 /// division by zero (mu(0) = mu_min).
 struct WallFriction {
-  double mu_min = 0.22;
-  double mu_sat = 0.593;
-  double fr0 = 5.46;
+  double mu_min = paper::mu_min;
+  double mu_sat = paper::mu_sat;
+  double fr0 = paper::fr0;
 
   double operator()(double fr) const noexcept {
     const double f = fr < 0.0 ? 0.0 : fr;
@@ -47,10 +50,9 @@ struct WallFriction {
 
 /// Mean-velocity scaling V_L / sqrt(gD) = (H/D)^alpha (A + B sin(theta)) (paper, sec. 3).
 struct ScalingLaw {
-  double alpha = 0.2;
-  double a = -48.0; // the paper prints A = 147, B = -48; as printed V_L falls with theta, so
-  double b = 147.0; // the built-in default takes them swapped (docs/calibration.md, "The fitted
-                    // laws").
+  double alpha = paper::alpha;
+  double a = paper::a; // the printed A and B swapped (paper.hpp)
+  double b = paper::b;
   double velocity(double holdup, double theta) const noexcept {
     return std::pow(holdup, alpha) * (a + b * std::sin(theta));
   }
@@ -67,9 +69,9 @@ struct ScalingLaw {
 /// Boundary velocity closure V_boundary = slope * V_L / (H/D)^alpha + intercept (paper, sec. 6:
 /// V_b and V_w scale with V_L / H^alpha).
 struct BoundaryVelocity {
-  double slope = 1.0;
-  double intercept = 0.0;
-  double alpha = 0.2;
+  double slope = paper::boundary_slope;
+  double intercept = paper::boundary_intercept;
+  double alpha = paper::alpha;
   double operator()(double mean_velocity, double holdup) const noexcept {
     return slope * mean_velocity / std::pow(holdup, alpha) + intercept;
   }
