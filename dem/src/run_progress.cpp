@@ -1,4 +1,4 @@
-// Progress line (see chute/dem/run_progress.hpp).
+// Progress line (see chute/dem/run_progress.hpp), and its interval from the run's scene.
 #include "chute/dem/run_progress.hpp"
 
 #include <unistd.h>
@@ -6,6 +6,9 @@
 #include <cmath>
 #include <iomanip>
 #include <sstream>
+#include <toml++/toml.h>
+
+#include "run_driver.hpp"
 
 namespace chute::dem {
 
@@ -75,4 +78,16 @@ void Progress::finish() {
   printed_ = false;
 }
 
+namespace driver {
+
+double progress_interval_from(const Scene& s) {
+  try {
+    auto t = toml::parse(s.toml_text);
+    if (auto v = t.at_path("run.progress_interval").value<double>()) return *v;
+  } catch (const toml::parse_error&) {
+  }
+  return 30.0;
+}
+
+} // namespace driver
 } // namespace chute::dem

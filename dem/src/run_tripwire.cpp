@@ -1,9 +1,13 @@
-// Tripwires (see chute/dem/run_tripwire.hpp).
+// Tripwires (see chute/dem/run_tripwire.hpp), and what a trip does to the run: a checkpoint of
+// the state it tripped in, then the error.
 #include "chute/dem/run_tripwire.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+
+#include "chute/common/error.hpp"
+#include "run_driver.hpp"
 
 namespace chute::dem {
 namespace {
@@ -114,4 +118,18 @@ Trip check_overlap(const Simulation& sim, const StepTally& tally) {
   return t;
 }
 
+namespace driver {
+
+void Driver::trip(const Trip& t) {
+  pending_.push_back(snapshot());
+  out_.state = "tripped";
+  commit("tripped", false, &t);
+  std::ostringstream os;
+  os << "tripwire (" << t.reason << ") at t = " << sim_->time() << ", step " << sim_->step_count()
+     << ": " << t.message << ". The state at the trip is checkpointed in " << path_
+     << " (state \"tripped\"; /tripwire lists the grains)";
+  throw RunError(os.str());
+}
+
+} // namespace driver
 } // namespace chute::dem
