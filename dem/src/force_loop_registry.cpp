@@ -1,7 +1,7 @@
 // The explicit list of compiled force-loop variants. To add an effect: write its sub-model
 // header in dem/include/chute/dem/contact/, then add its rows here.
 #include "chute/common/error.hpp"
-#include "force_loop.hpp"
+#include "force_loop_passes.hpp"
 
 namespace chute::dem {
 

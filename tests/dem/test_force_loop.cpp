@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cstring>
 
-#include "force_loop.hpp" // dem/src: the engine's private force-loop interface
+#include "force_loop_passes.hpp" // dem/src: the engine's private force-loop interface
 #include "test_helpers.hpp"
 
 using namespace chute;
