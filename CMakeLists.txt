@@ -8,7 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 # No -ffast-math: bit-for-bit reproducibility and IEEE NaN tripwires need strict FP.
-# Three flags that change no value but let the force loop vectorise (dem/src/force_loop.hpp):
+# Three flags that change no value but let the force loop vectorise (dem/src/force_loop_passes.hpp):
 # -fno-math-errno (sqrt of a negative is NaN either way; nothing reads errno), -fno-trapping-math
 # (no FP traps are ever enabled, so a division may be computed in every lane and selected), and
 # -ffp-contract=off, so a -march=native build does not fuse a*b+c in one loop and not in another:

@@ -6,7 +6,7 @@
 #include <omp.h>
 #include <optional>
 
-#include "force_loop.hpp" // dem/src: ThreadWork, the engine's private sharing of the grains
+#include "force_loop_work.hpp" // dem/src: ThreadWork, the engine's private sharing of the grains
 #include "test_helpers.hpp"
 
 using namespace chute;

@@ -2,7 +2,7 @@
 // A plain 3-vector: the hot loops use it by value; no expression templates, no alignment tricks.
 #include <cmath>
 
-// Forces inlining into the force loop's per-ISA clones (dem/src/force_loop.hpp), where GCC
+// Forces inlining into the force loop's per-ISA clones (dem/src/force_loop_passes.hpp), where GCC
 // would otherwise refuse to inline a function compiled for another target.
 #if defined(__GNUC__)
 #define CHUTE_INLINE __attribute__((always_inline)) inline
