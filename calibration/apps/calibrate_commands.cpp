@@ -43,6 +43,7 @@ struct ScalingArgs : CommonArgs {
 struct ClosureArgs : FrictionArgs {
   bool allow_partial = false;
   double slip_min_fr = 2.0;
+  std::string wall_load = "direct";
 };
 
 /// A constant as the reports print it (the stream's default format).
@@ -285,6 +286,7 @@ void run_closures(const ClosureArgs& a) {
   if (!a.start.empty()) opt.friction.start = a.start;
   opt.slip_min_fr = a.slip_min_fr;
   opt.wall_load.fit = fit_options(a);
+  opt.wall_load.route = a.wall_load;
   Closures c = fit_closures(in, opt);
 
   struct Item {
@@ -367,9 +369,12 @@ void add_common(CLI::App* cmd, CommonArgs& a) {
 
 } // namespace
 
+void add_calibrate_rheology(CLI::App& calibrate); // rheology_commands.cpp
+
 void add_calibrate_commands(CLI::App& app) {
   auto* cal = app.add_subcommand("calibrate", "Fit the closure laws (mu(Fr), V_L scaling, boundary "
-                                              "velocities, slip, wall load) to DEM runs");
+                                              "velocities, slip, wall load) and the local mu(I) "
+                                              "to DEM runs");
   cal->require_subcommand(1);
 
   auto fa = std::make_shared<FrictionArgs>();
@@ -409,9 +414,16 @@ void add_calibrate_commands(CLI::App& app) {
   cl->add_option("--slip-min-fr", ca->slip_min_fr,
                  "leave runs with Fr_b below this out of the slip fit")
       ->capture_default_str();
+  cl->add_option("--wall-load", ca->wall_load,
+                 "direct: fit lambda/lambda_h = c0 + c1 Fr^p to lambda; moment: K from "
+                 "lambda = 2 K z_cm/W and the expansion from z_cm (docs/calibration.md)")
+      ->check(CLI::IsMember({"direct", "moment"}))
+      ->capture_default_str();
   cl->add_flag("--allow-partial", ca->allow_partial,
                "write the file even if some fits (not mu(Fr)) are unusable, without them");
   cl->callback([ca] { run_closures(*ca); });
+
+  add_calibrate_rheology(*cal);
 }
 
 } // namespace chute::cli

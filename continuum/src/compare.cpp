@@ -5,6 +5,7 @@
 
 #include "chute/common/error.hpp"
 #include "chute/continuum/lumped.hpp"
+#include "chute/continuum/spin_up.hpp"
 #include "chute/continuum/transverse.hpp"
 
 namespace chute::continuum {
@@ -27,12 +28,16 @@ double profile_rms_relative(const std::vector<double>& ym, const std::vector<dou
 }
 
 RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSummary& run,
-                          const CompareOptions& opt) {
+                          const CompareOptions& opt, const chute::runfile::SpinUpSeries* spin_up) {
   RunComparison rc;
   rc.path = run.path;
   rc.holdup = run.holdup;
   rc.angle_deg = run.angle_deg;
   rc.width = run.width;
+  auto tolerance = [&](const std::string& key) {
+    const auto it = opt.tolerance_for.find(key);
+    return it == opt.tolerance_for.end() ? opt.tolerance : it->second;
+  };
   const bool usable_unsteady = opt.include_unsteady && (run.state == "finished");
   if (!run.steady && !usable_unsteady) {
     rc.outcome = "skipped";
@@ -44,6 +49,12 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
   if (!std::isfinite(run.holdup) || !std::isfinite(run.angle_deg)) {
     rc.outcome = "skipped";
     rc.reason = "the summary has no holdup or angle_deg";
+    return rc;
+  }
+  if (!run.width_recorded) {
+    rc.outcome = "skipped";
+    rc.reason = "the summary records no width (summary@width; NaN there means periodic in y): "
+                "refused rather than compared as a periodic channel";
     return rc;
   }
   if (!run.has("V_L")) {
@@ -78,13 +89,18 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     m.dem_stderr = run.scalars.at(key).stderr_;
     m.model = model;
     m.rel_error = std::abs(model - m.dem) / std::abs(m.dem);
-    m.pass = m.rel_error <= opt.tolerance;
+    m.pass = m.rel_error <= tolerance(key);
     rc.metrics.push_back(m);
   };
   std::string transverse_status; // set when the transverse model has no steady profile
   add("V_L", p.V_L);
   add("V_b", p.V_b);
   add("mu_b", p.mu_b);
+  if (opt.wall_metrics && scene.has_walls()) {
+    add("V_w", p.V_w);
+    add("mu_w", p.mu_w);
+    add("lambda", p.lambda);
+  }
   const auto y = run.profiles.find("y"), vx = run.profiles.find("vx_y");
   if (scene.has_walls() && y != run.profiles.end() && vx != run.profiles.end() &&
       y->second.size() == vx->second.size() && !y->second.empty()) {
@@ -94,11 +110,28 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     m.key = "profile_vx_y";
     if (t.status == Status::steady) {
       m.rel_error = profile_rms_relative(t.y, t.vx_y, y->second, vx->second);
-      m.pass = m.rel_error <= opt.tolerance;
+      m.pass = m.rel_error <= tolerance(m.key);
     } else {
       transverse_status = to_string(t.status);
     }
     rc.metrics.push_back(m);
+  }
+  if (opt.spin_up && spin_up && run.steady) {
+    if (!spin_up->from_rest) {
+      rc.notes.push_back("spin-up not compared: " + spin_up->why);
+    } else {
+      const SpinUp model = continuum::spin_up(LumpedModel(calib, scene), opt.lumped, {0.5, 0.9});
+      const double v_dem = run.value("V_L");
+      for (size_t k = 0; k < model.fractions.size(); ++k) {
+        Metric m;
+        m.key = k == 0 ? "t50" : "t90";
+        m.dem = first_crossing(spin_up->time, spin_up->v_l, model.fractions[k] * v_dem);
+        m.model = model.t_reach[k];
+        m.rel_error = std::abs(m.model - m.dem) / std::abs(m.dem);
+        m.pass = m.rel_error <= tolerance(m.key);
+        rc.metrics.push_back(m);
+      }
+    }
   }
   rc.outcome = "pass";
   for (const auto& m : rc.metrics)
@@ -107,7 +140,7 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
       rc.reason += (rc.reason.empty() ? "" : ", ") + m.key +
                    (m.key == "profile_vx_y" && !transverse_status.empty()
                         ? ": the transverse model predicts " + transverse_status
-                        : " off by " + json_number(m.rel_error * 100.0) + " %");
+                        : " off by " + json_number(m.rel_error * 100.0, 3) + " %");
     }
   return rc;
 }

@@ -40,12 +40,14 @@ void copy_attributes(hid_t from, hid_t to) {
     char name[512];
     H5Aget_name(a.id(), sizeof name, name);
     h5::Handle type(H5Aget_type(a.id()), H5Tclose), space(H5Aget_space(a.id()), H5Sclose);
-    std::vector<unsigned char> buf(H5Aget_storage_size(a.id()) + H5Tget_size(type.id()));
     const bool vlen = H5Tis_variable_str(type.id()) > 0;
-    if (vlen) {
-      const auto count = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.id()));
-      buf.assign(std::max<std::size_t>(count, 1) * sizeof(char*), 0);
-    }
+    const hssize_t points = H5Sget_simple_extent_npoints(space.id());
+    if (points < 0) throw InputError(std::string("attribute '") + name + "' has no shape");
+    h5::check_fits_in_file(a.id(), static_cast<hsize_t>(points),
+                           vlen ? 1 : H5Tget_size(type.id()),
+                           std::string("attribute '") + name + "'");
+    std::vector<unsigned char> buf(H5Aget_storage_size(a.id()) + H5Tget_size(type.id()));
+    if (vlen) buf.assign(std::max<std::size_t>(static_cast<std::size_t>(points), 1) * sizeof(char*), 0);
     if (H5Aread(a.id(), type.id(), buf.data()) < 0)
       throw InputError(std::string("cannot read attribute '") + name + "' while exporting");
     h5::Handle b(H5Acreate2(to, name, type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
@@ -76,6 +78,10 @@ bool write_rows(hid_t from_parent, hid_t to_parent, const std::string& name, hsi
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
   const hsize_t elem = H5Tget_size(type.id());
+  hsize_t count = 1;
+  for (hsize_t k : dims)
+    if (__builtin_mul_overflow(count, k, &count)) count = ~hsize_t{0};
+  h5::check_fits_in_file(d.id(), count, elem, "dataset '" + name + "'");
   hsize_t row = elem; // bytes of one row (one index of the first dimension)
   for (int i = 1; i < rank; ++i) row *= dims[static_cast<std::size_t>(i)];
   std::vector<unsigned char> buf(static_cast<std::size_t>(dims[0] * row));
@@ -366,7 +372,10 @@ void copy_group(hid_t from, const Walk& w);
 herr_t visit(hid_t from, const char* name, const H5L_info_t*, void* op) {
   const auto* w = static_cast<const Walk*>(op);
   const std::string n = name;
-  if (w->top && (n == "checkpoint" || (n == "particles" && !w->keep_particles))) return 0;
+  // /xdmf holds views of /particles for RUN.xmf (io/xdmf.hpp): a copy would turn them into
+  // real data, and an export has no .xmf.
+  if (w->top && (n == "checkpoint" || n == "xdmf" || (n == "particles" && !w->keep_particles)))
+    return 0;
   H5O_info_t info;
   if (H5Oget_info_by_name(from, name, &info, H5P_DEFAULT) < 0) return -1;
   try {
@@ -523,6 +532,42 @@ RegimeCheck classify_again(hid_t file) {
   return c;
 }
 
+/// z_cm, the grains' mean height over the averaging window, with a batch-means standard error
+/// (10 batches): the first moment of the weight that loads the side walls (lambda = 2 K z_cm / W,
+/// docs/diagnostics.md). From /observables/mean_height and /run@average_start, average_end, so
+/// runs made before the scalar existed get it too. Written only when absent and computable.
+void write_centre_of_mass(hid_t src, hid_t dst) {
+  h5::Handle sg = h5::open_group(dst, "summary");
+  double have = 0, t0 = 0, t1 = 0;
+  if (h5::read_attr(sg.id(), "z_cm", have) || !h5::exists(src, "run") ||
+      !h5::exists(src, "observables/mean_height/time"))
+    return;
+  h5::Handle rg = h5::open_group(src, "run");
+  if (!h5::read_attr(rg.id(), "average_start", t0) || !h5::read_attr(rg.id(), "average_end", t1))
+    return;
+  const auto t = h5::read<double>(src, "observables/mean_height/time", nullptr, 1);
+  const auto v = h5::read<double>(src, "observables/mean_height/value", nullptr, 1);
+  if (t.size() != v.size()) return;
+  std::vector<double> w;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t0 && t[i] <= t1 && std::isfinite(v[i])) w.push_back(v[i]);
+  constexpr std::size_t kBatches = 10;
+  if (w.size() < 2 * kBatches) return;
+  double mean = 0;
+  for (double x : w) mean += x;
+  mean /= double(w.size());
+  double ss = 0;
+  const std::size_t per = w.size() / kBatches;
+  for (std::size_t b = 0; b < kBatches; ++b) {
+    double m = 0;
+    for (std::size_t i = b * per; i < (b + 1) * per; ++i) m += w[i];
+    m /= double(per);
+    ss += (m - mean) * (m - mean);
+  }
+  h5::attr(sg.id(), "z_cm", mean);
+  h5::attr(sg.id(), "z_cm_stderr", std::sqrt(ss / double(kBatches - 1) / double(kBatches)));
+}
+
 void write_regime(hid_t file, const RegimeCheck& c) {
   h5::Handle sg = h5::open_group(file, "summary");
   if (c.after != c.before) {
@@ -532,6 +577,10 @@ void write_regime(hid_t file, const RegimeCheck& c) {
     H5Adelete(sg.id(), "regime");
     h5::attr(sg.id(), "regime", c.after);
   }
+  // A label this export cannot reproduce (e.g. from float32 fields of an earlier export) keeps
+  // the name of whatever classified it.
+  std::string earlier;
+  if (!c.reproduced && h5::read_attr(sg.id(), "regime_classified_by", earlier)) return;
   H5Adelete(sg.id(), "regime_classified_by");
   h5::attr(sg.id(), "regime_classified_by",
            std::string(c.reproduced ? "export, chute " : "run, kept by export, chute ") + kVersion +
@@ -581,6 +630,7 @@ ExportReport export_run(const std::string& in, const std::string& out,
     if (h5::exists(dst.id(), "summary")) {
       regime = classify_again(src.id());
       write_regime(dst.id(), regime);
+      write_centre_of_mass(src.id(), dst.id());
     }
     h5::Handle pv = h5::exists(dst.id(), "provenance") ? h5::open_group(dst.id(), "provenance")
                                                        : h5::create_group(dst.id(), "provenance");

@@ -92,7 +92,6 @@ private:
   void write_static(hid_t f) const;
   void write_observables(hid_t f) const;
   void write_particles(hid_t f, const std::vector<Snapshot>& snaps) const;
-  void write_xdmf() const;
   void read_series(hid_t f);
   [[noreturn]] void trip(const Trip& t);
   double target_time() const;

@@ -104,7 +104,8 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
   const auto b = runfile::read_run_summary(out.string());
   CHECK(b.state == a.state);
   CHECK(b.duration == a.duration);
-  REQUIRE(b.scalars.size() == a.scalars.size());
+  // The export adds z_cm when the series gives it (a test below), nothing else.
+  REQUIRE(b.scalars.size() == a.scalars.size() + b.scalars.count("z_cm") - a.scalars.count("z_cm"));
   for (const auto& [k, v] : a.scalars) {
     INFO(k);
     CHECK(std::memcmp(&b.scalars.at(k).value, &v.value, sizeof(double)) == 0);
@@ -124,6 +125,7 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
     auto f = h5::open_file(out.string(), false);
     CHECK_FALSE(h5::exists(f.id(), "checkpoint"));
     CHECK_FALSE(h5::exists(f.id(), "particles"));
+    CHECK_FALSE(h5::exists(f.id(), "xdmf")); // views of /particles, for RUN.xmf only
     CHECK(h5::exists(f.id(), "scene/toml"));
     std::string from;
     auto pv = h5::open_group(f.id(), "provenance");
@@ -141,6 +143,39 @@ TEST_CASE("an export keeps every measurement bit for bit and drops the checkpoin
   over.deflate_level = 12;
   CHECK_THROWS_WITH(dem::io::export_run(run.string(), out.string(), over),
                     Catch::Contains("[0, 9]"));
+}
+
+TEST_CASE("an export adds z_cm, the mean height over the averaging window",
+          "[dem][run][export]") {
+  const fs::path dir = test::scratch("export_zcm");
+  const fs::path run = dir / "run.h5", out = dir / "summary.h5";
+  auto scene = export_scene();
+  scene.push_back("output.series_interval=0.01"); // 30 samples in the window
+  REQUIRE(dem::run_scene(test::run_options(run, scene), test::quiet_control()).state ==
+          "finished");
+  dem::io::export_run(run.string(), out.string(), {});
+  const auto t = test::dataset<double>(run, "observables/mean_height/time");
+  const auto v = test::dataset<double>(run, "observables/mean_height/value");
+  double t0 = 0, t1 = 0;
+  {
+    h5::Quiet q;
+    auto f = h5::open_file(run.string(), false);
+    auto g = h5::open_group(f.id(), "run");
+    REQUIRE(h5::read_attr(g.id(), "average_start", t0));
+    REQUIRE(h5::read_attr(g.id(), "average_end", t1));
+  }
+  double sum = 0, z_min = 1e300, z_max = -1e300;
+  int n = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= t0 && t[i] <= t1) sum += v[i], ++n, z_min = std::min(z_min, v[i]), z_max = std::max(z_max, v[i]);
+  REQUIRE(n >= 20);
+  const auto b = runfile::read_run_summary(out.string());
+  REQUIRE(b.has("z_cm"));
+  CHECK_THAT(b.value("z_cm"), Catch::Matchers::WithinRel(sum / n, 1e-12));
+  CHECK(b.value("z_cm") > 0.5); // grains of diameter 1 on the base: above their radius
+  CHECK(b.stderr_of("z_cm") > 0.0);
+  CHECK(b.stderr_of("z_cm") <= z_max - z_min);
+  CHECK_FALSE(runfile::read_run_summary(run.string()).has("z_cm")); // the run file: unchanged
 }
 
 TEST_CASE("an export keeps the fields the project reads and drops the stresses",
@@ -345,6 +380,15 @@ TEST_CASE("a summary exports again and reads the same through chute dem info",
   CHECK(attribute<double>(b, "provenance", "wall_seconds") ==
         attribute<double>(run, "provenance", "wall_seconds"));
 
+  // A re-export that cannot reproduce the label (from float32 fields) keeps the name of what
+  // classified it, not "run, kept by export".
+  const fs::path f32 = dir / "f32.h5", again = dir / "again.h5";
+  REQUIRE(test::run_cli({"dem", "export", run.string(), "-o", f32.string(), "--float32-fields"},
+                        dir) == 0);
+  REQUIRE(test::run_cli({"dem", "export", f32.string(), "-o", again.string()}, dir) == 0);
+  CHECK(attribute<std::string>(again, "summary", "regime_classified_by") ==
+        attribute<std::string>(f32, "summary", "regime_classified_by"));
+
   // A field the first export dropped: the message says so.
   dem::io::ExportOptions o;
   o.fields = {"stress_xx"};
@@ -533,4 +577,40 @@ TEST_CASE("an export may store the fields as 32-bit floats, and says so",
                             test::dataset<double>(a, "observables/V_L/value")));
   CHECK(attribute<std::string>(a, "fields", "precision") == "float32");
   CHECK(attribute<std::string>(b, "fields", "precision") == "float32");
+}
+
+TEST_CASE("the XDMF views are the snapshot rows; RUN.xmf names them", "[dem][run][xdmf]") {
+  // The views read through HDF5's virtual-dataset mapping; the rows are read straight from the
+  // H5MD datasets, so a view on the wrong row or field differs.
+  const fs::path run = finished_run();
+  const auto pos = shape(run, "particles/all/position/value");
+  REQUIRE(pos.size() == 3);
+  const std::size_t S = pos[0], N = pos[1];
+  REQUIRE(S >= 3); // 0.2, 0.4, 0.6
+  for (const char* name : {"position", "velocity", "omega"}) {
+    const auto all = test::dataset<double>(run, std::string("particles/all/") + name + "/value");
+    for (std::size_t k = 0; k < S; ++k) {
+      INFO(name << " snapshot " << k);
+      const auto view =
+          test::dataset<double>(run, "xdmf/snapshot_" + std::to_string(k) + "/" + name);
+      CHECK(shape(run, "xdmf/snapshot_" + std::to_string(k) + "/" + name) ==
+            std::vector<hsize_t>{N, 3});
+      CHECK(test::bitwise_equal(
+          view, std::vector<double>(all.begin() + static_cast<std::ptrdiff_t>(3 * N * k),
+                                    all.begin() + static_cast<std::ptrdiff_t>(3 * N * (k + 1)))));
+    }
+  }
+  const auto ids = test::dataset<std::int64_t>(run, "particles/all/id/value");
+  const auto last =
+      test::dataset<std::int64_t>(run, "xdmf/snapshot_" + std::to_string(S - 1) + "/id");
+  CHECK(last == std::vector<std::int64_t>(ids.end() - static_cast<std::ptrdiff_t>(N), ids.end()));
+  const auto nodes = test::dataset<std::int64_t>(run, "xdmf/connectivity");
+  REQUIRE(nodes.size() == N);
+  for (std::size_t i = 0; i < N; ++i) CHECK(nodes[i] == static_cast<std::int64_t>(i));
+  const std::string xmf = test::slurp(run.parent_path() / "run.xmf");
+  CHECK(xmf.find("HyperSlab") == std::string::npos);
+  for (std::size_t k = 0; k < S; ++k)
+    CHECK(xmf.find("run.h5:/xdmf/snapshot_" + std::to_string(k) + "/velocity") !=
+          std::string::npos);
+  CHECK(xmf.find("/xdmf/snapshot_" + std::to_string(S) + "/") == std::string::npos);
 }

@@ -37,6 +37,9 @@ struct RunSummary {
   double angle_deg = std::numeric_limits<double>::quiet_NaN();
   double length = std::numeric_limits<double>::quiet_NaN();
   double width = std::numeric_limits<double>::quiet_NaN(); // NaN when periodic in y
+  /// The file records a width (NaN there: periodic). A summary without one is not read as
+  /// periodic: compare refuses it.
+  bool width_recorded = false;
   double grain_friction = std::numeric_limits<double>::quiet_NaN();
   double wall_friction = std::numeric_limits<double>::quiet_NaN();
   double stiffness = std::numeric_limits<double>::quiet_NaN();
@@ -57,6 +60,18 @@ struct RunSummary {
 /// Reads /summary of a chute run file. Throws chute::InputError (clear message, never a crash)
 /// for a missing file, a file that is not a chute run, a newer format version or a damaged file.
 RunSummary read_run_summary(const std::string& path);
+
+/// V_L(t) since the flow started from rest: the run's /observables/V_L on the clock of the chain
+/// (its /initial@time_offset), preceded, for a continuation, by the parts of its sources that
+/// `chute dem export` copied to /history (each up to where the next continued). `from_rest` is
+/// false, with `why`, when a source ran at another angle or a source's series is missing.
+struct SpinUpSeries {
+  std::vector<double> time, v_l;
+  bool from_rest = true;
+  std::string why;
+};
+/// Throws chute::InputError naming the file for a missing or damaged series.
+SpinUpSeries read_spin_up_series(const std::string& path);
 
 /// Writes (replaces) /summary in an open HDF5 file (hid_t passed as int64 to keep HDF5 out of
 /// this header).
