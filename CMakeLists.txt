@@ -27,6 +27,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
+# Eigen: the stress and strain-rate tensors' principal axes of calibration's local mu(I).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GSL REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
