@@ -15,10 +15,10 @@
 #include <set>
 #include <sstream>
 
-#include "../../dem/apps/cli_registry.hpp"
 #include "chute/calibration/data.hpp"
 #include "chute/calibration/fits.hpp"
 #include "chute/calibration/output.hpp"
+#include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
 #include "chute/continuum/calibration.hpp"
 #include "chute/continuum/compare.hpp"
