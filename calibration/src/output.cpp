@@ -313,8 +313,7 @@ std::string calibration_toml(const Closures& c, const Provenance& prov) {
   return os.str();
 }
 
-void write_calibration_file(const std::string& path, const Closures& c, const Provenance& prov) {
-  const std::string text = calibration_toml(c, prov);
+void write_calibration_text(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
@@ -326,6 +325,10 @@ void write_calibration_file(const std::string& path, const Closures& c, const Pr
     std::remove(tmp.c_str());
     throw InputError("cannot write calibration file '" + path + "'");
   }
+}
+
+void write_calibration_file(const std::string& path, const Closures& c, const Provenance& prov) {
+  write_calibration_text(path, calibration_toml(c, prov));
 }
 
 } // namespace chute::calibration

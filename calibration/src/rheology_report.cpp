@@ -196,18 +196,7 @@ std::string rheology_toml(const RheologyResult& r, const Provenance& prov) {
 }
 
 void write_rheology_file(const std::string& path, const RheologyResult& r, const Provenance& prov) {
-  const std::string text = rheology_toml(r, prov);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError("cannot write calibration file '" + path + "'");
-    out << text;
-    if (!out) throw InputError("cannot write calibration file '" + path + "'");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw InputError("cannot write calibration file '" + path + "'");
-  }
+  write_calibration_text(path, rheology_toml(r, prov));
 }
 
 } // namespace chute::calibration

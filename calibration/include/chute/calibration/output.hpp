@@ -69,5 +69,8 @@ std::string calibration_toml(const Closures& c, const Provenance& prov);
 /// Writes calibration_toml to path (atomically: a temporary file renamed into place). Throws
 /// InputError when the file cannot be written.
 void write_calibration_file(const std::string& path, const Closures& c, const Provenance& prov);
+/// Writes a calibration file's text to path atomically (a temporary file renamed into place).
+/// Throws InputError when it cannot be written.
+void write_calibration_text(const std::string& path, const std::string& text);
 
 } // namespace chute::calibration
