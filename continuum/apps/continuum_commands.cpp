@@ -249,7 +249,10 @@ void add_compare(CLI::App& app) {
                     << ", \"rel_error\": " << cm::json_number(m.rel_error)
                     << ", \"pass\": " << (m.pass ? "true" : "false") << "}";
         }
-        std::cout << "}}" << (i + 1 < all.size() ? ",\n" : "\n");
+        std::cout << "}, \"notes\": [";
+        for (size_t k = 0; k < r.notes.size(); ++k)
+          std::cout << (k ? ", " : "") << cm::json_string(r.notes[k]);
+        std::cout << "]}" << (i + 1 < all.size() ? ",\n" : "\n");
       }
       std::cout << "  ],\n  \"summary\": {\"runs\": " << all.size()
                 << ", \"compared\": " << passed + failed << ", \"passed\": " << passed

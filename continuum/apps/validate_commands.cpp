@@ -138,6 +138,7 @@ void run_direction(const Options& o, const std::vector<runfile::RunSummary>& all
   opt.wall_metrics = true;
   opt.tolerance = kInf;
   opt.spin_up = true;
+  opt.keep_curves = true; // validate.json carries what the figures draw
   opt.tolerance_for = {{"V_L", o.tol_vl},           {"V_b", o.tol_boundary},
                        {"V_w", o.tol_boundary},     {"profile_vx_y", o.tol_profile},
                        {"t50", o.tol_spin_up},      {"t90", o.tol_spin_up}};
@@ -298,7 +299,18 @@ std::string write_json(const Options& o, const std::vector<Direction>& ds) {
             .number("rel_error", m.rel_error)
             .boolean("pass", m.pass)
             .end_object();
-      j.end_object().end_object();
+      j.end_object();
+      const auto& c = h.cmp.curves;
+      j.begin_object("curves")
+          .numbers("t", c.t)
+          .numbers("V_L_dem", c.v_l_dem)
+          .numbers("V_L_model", c.v_l_model)
+          .numbers("y_dem", c.y_dem)
+          .numbers("vx_y_dem", c.vx_dem)
+          .numbers("y_model", c.y_model)
+          .numbers("vx_y_model", c.vx_model)
+          .end_object();
+      j.end_object();
     }
     j.end_array().begin_array("onsets");
     for (const auto& on : d.onsets)

@@ -111,6 +111,12 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     if (t.status == Status::steady) {
       m.rel_error = profile_rms_relative(t.y, t.vx_y, y->second, vx->second);
       m.pass = m.rel_error <= tolerance(m.key);
+      if (opt.keep_curves) {
+        rc.curves.y_dem = y->second;
+        rc.curves.vx_dem = vx->second;
+        rc.curves.y_model = t.y;
+        rc.curves.vx_model = t.vx_y;
+      }
     } else {
       transverse_status = to_string(t.status);
     }
@@ -120,7 +126,25 @@ RunComparison compare_run(const Calibration& calib, const chute::runfile::RunSum
     if (!spin_up->from_rest) {
       rc.notes.push_back("spin-up not compared: " + spin_up->why);
     } else {
-      const SpinUp model = continuum::spin_up(LumpedModel(calib, scene), opt.lumped, {0.5, 0.9});
+      // The figure's samples: every k-th of the DEM's, one integration for times and curve.
+      std::vector<double> at;
+      std::vector<size_t> at_index;
+      if (opt.keep_curves && !spin_up->time.empty()) {
+        const size_t n = std::min(spin_up->time.size(), spin_up->v_l.size());
+        const size_t stride = std::max<size_t>(1, (n + kCurvePoints - 1) / kCurvePoints);
+        for (size_t i = 0; i < n; i += stride)
+          if (spin_up->time[i] >= 0.0 && (at.empty() || spin_up->time[i] > at.back())) {
+            at.push_back(spin_up->time[i]);
+            at_index.push_back(i);
+          }
+      }
+      const SpinUp model =
+          continuum::spin_up(LumpedModel(calib, scene), opt.lumped, {0.5, 0.9}, at);
+      if (opt.keep_curves && model.v.size() == at.size()) {
+        rc.curves.t = at;
+        rc.curves.v_l_model = model.v;
+        for (size_t i : at_index) rc.curves.v_l_dem.push_back(spin_up->v_l[i]);
+      }
       const double v_dem = run.value("V_L");
       for (size_t k = 0; k < model.fractions.size(); ++k) {
         Metric m;

@@ -197,6 +197,13 @@ SpinUpSeries read_spin_up_series(const std::string& path) {
   }
   const auto [t, v] = series(f.id(), "observables/V_L/time", "observables/V_L/value", "/observables/V_L");
   for (size_t i = 0; i < t.size(); ++i) s.time.push_back(offset + t[i]), s.v_l.push_back(v[i]);
+  // From rest, gravity (g = 1) accelerates the mean flow by at most t: a series that starts
+  // faster began from a moving state the file does not record (e.g. initial.lammps_data).
+  if (s.from_rest && !s.time.empty() && std::abs(s.v_l.front()) > s.time.front() + 1.0) {
+    s.from_rest = false;
+    s.why = "its V_L series starts at " + std::to_string(s.v_l.front()) + " at t = " +
+            std::to_string(s.time.front()) + ", faster than g t: not from rest";
+  }
   if (!s.from_rest) s.time.clear(), s.v_l.clear();
   return s;
 }

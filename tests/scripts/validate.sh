@@ -109,6 +109,43 @@ assert abs(m["t50"]["dem"] - 5.0) < 1e-9 and abs(m["t90"]["dem"] - 9.0) < 1e-9, 
 print("ok   DEM t50 = 5, t90 = 9 through /history")
 PY
 
+# validate.json carries the curves its spin-up metrics come from: the chain's 34 samples as
+# they are (fewer than the 240 kept) and the lumped model's V_L(t), rising from 0 at t = 0.
+mkdir -p runs2 && cp runs/H4_*.h5 runs/H6_theta18.h5 runs2/ && cp chain.h5 runs2/H6_theta22.h5
+"$chute" validate runs2/*.h5 --train-holdups 4 --one-way -o curves > /dev/null 2>&1
+$py - curves/validate.json <<'PY' || fail=1
+import json, sys
+import numpy as np
+runs = json.load(open(sys.argv[1]))["splits"][0]["runs"]
+r = [r for r in runs if r["angle_deg"] == 22][0]
+c = r["curves"]
+t, vd, vm = (np.array(c[k]) for k in ("t", "V_L_dem", "V_L_model"))
+want_t = np.concatenate([np.arange(0.0, 6.01, 0.5), 6.0 + np.arange(0.5, 10.01, 0.5)])
+assert np.array_equal(t, want_t), t
+assert np.array_equal(vd, np.minimum(t, 10.0)), vd
+assert vm[0] == 0.0 and np.all(np.diff(vm) > 0) and vm[-1] < r["metrics"]["V_L"]["model"], vm
+assert c["y_dem"] == [] and c["vx_y_dem"] == [], c  # no profile in these runs
+print("ok   validate.json curves: the DEM's series and the model's spin-up")
+PY
+
+# A series that starts fast (here V_L = 60 at t = 0.5, as a run started from another run's
+# state without /initial) is not a spin-up from rest: no t50, t90, and a note says why.
+cp runs/H6_theta22.h5 moving.h5
+$py - moving.h5 <<'PY' || exit 1
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    t = np.arange(0.5, 10.01, 0.5)
+    f.create_dataset("observables/V_L/time", data=t)
+    f.create_dataset("observables/V_L/value", data=60.0 + 0 * t)
+PY
+"$chute" compare --calib paper moving.h5 --spin-up --json > moving.json 2> /dev/null
+$py - moving.json <<'PY' || fail=1
+import json, sys
+r = json.load(open(sys.argv[1]))["runs"][0]
+assert "t50" not in r["metrics"] and any("not from rest" in n for n in r["notes"]), r
+print("ok   a series that starts at speed is not compared as a spin-up")
+PY
+
 check "unknown training holdup" 2 "$chute" validate runs/*.h5 --train-holdups 8 -o x
 contains "no run at H = 8"
 check "nothing held out" 2 "$chute" validate runs/*.h5 --train-holdups 4,6 -o x

@@ -32,7 +32,17 @@ struct RunComparison {
   std::string model_status;
   std::vector<Metric> metrics;
   std::vector<std::string> notes; // what was not compared and why (not a failure)
+  /// With CompareOptions::keep_curves: what the metrics were computed from, for figures. The
+  /// spin-up at up to kCurvePoints of the DEM's sample times (V_L(t) from rest, DEM and lumped
+  /// model); the transverse profiles, each at its own y.
+  struct Curves {
+    std::vector<double> t, v_l_dem, v_l_model;
+    std::vector<double> y_dem, vx_dem, y_model, vx_model;
+  } curves;
 };
+
+/// Most spin-up samples kept in RunComparison::curves (evenly thinned from the DEM's series).
+inline constexpr std::size_t kCurvePoints = 240;
 
 struct CompareOptions {
   double tolerance = 0.25;
@@ -44,6 +54,7 @@ struct CompareOptions {
   /// 90 % of its steady value), the lumped model against the run's V_L(t), when one is given.
   bool spin_up = false;
   bool include_unsteady = false; // compare finished, not-steady runs too (marked in `reason`)
+  bool keep_curves = false;      // fill RunComparison::curves
   std::string model = "lumped";  // for V_L, V_b, mu_b; the profile always uses the transverse model
   TransverseOptions transverse;
   LumpedOptions lumped;
