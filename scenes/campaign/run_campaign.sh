@@ -40,11 +40,12 @@ nice_level=${NICE:-10}
 chute="$state/current/bin/chute"
 # GRID=ID+ID+...:N runs only those runs of GRID, in that order (sweep run --only). H6 runs
 # 27 and 40 deg (the paper's figures) and the points not yet in data/ first; its 20 and 25 deg
-# runs are the sources of stage 2; the rest of H6 (already in data/ from a machine whose state
-# was lost) comes last, as repeats.
-stages=("H6=r0007+r0008+r0009+r0010+r0011+r0012+r0000+r0002:2"
+# runs are the sources of stage 2; 50 deg (the slowest point: k_n climbs to 2e5) waits for
+# stage 3, so it does not hold stage 2 back; the rest of H6 (already in data/ from a machine
+# whose state was lost) comes last, as repeats.
+stages=("H6=r0007+r0008+r0009+r0010+r0011+r0000+r0002:2"
         "H6_cost_theta27:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
-        "H4:1 | H12:1"
+        "H4:1 | H6=r0012:1,H12:1"
         "H6_seeds:2"
         "H8:1 | H10:1"
         "H6:2")
