@@ -8,3 +8,9 @@ add_test(NAME "data: calibrate the closures on the committed DEM runs"
                  ${CMAKE_CURRENT_BINARY_DIR}/data_dem ${_dem_runs})
 set_tests_properties("data: calibrate the closures on the committed DEM runs"
                      PROPERTIES LABELS "data;calibration;continuum" TIMEOUT 300)
+
+# The campaign's checks (softening, seeds, continuation, accuracy-cost tables of
+# scenes/campaign/checks.py) on synthetic run files of known truth.
+add_test(NAME "data: campaign checks tables"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_checks.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties("data: campaign checks tables" PROPERTIES LABELS "data" TIMEOUT 120)

@@ -11,7 +11,8 @@
 #   scenes/campaign/run_campaign.sh stop         SIGTERM the campaign: every run checkpoints
 #   scenes/campaign/run_campaign.sh status       chute sweep status of every grid
 #   scenes/campaign/run_campaign.sh export       export each finished run into data/dem/campaign
-#                                                 (chute dem export) and index them
+#                                                 (chute dem export), index them and write the
+#                                                 checks' tables (checks.py -> checks.md)
 # SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
 #
 # Stages, in the order issue 22 asks for. A stage is lanes side by side (" | "), a lane a list
@@ -197,6 +198,7 @@ PY
     fi
   done
   "$chute" sweep index "$out" -o "$out" --markdown "$out/runs.md"
+  /usr/bin/python3 "$here/checks.py" "$out"
 }
 
 case "${1:-}" in
