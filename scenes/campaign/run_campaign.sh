@@ -12,7 +12,9 @@
 #   scenes/campaign/run_campaign.sh status       chute sweep status of every grid
 #   scenes/campaign/run_campaign.sh export       export each finished run into data/dem/campaign
 #                                                 (chute dem export), index them and write the
-#                                                 checks' tables (checks.py -> checks.md)
+#                                                 checks' tables (checks.py -> checks.md) and
+#                                                 the calibration report (report.py ->
+#                                                 data/dem/calibration/report.md)
 # SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
 #
 # Stages, in the order issue 22 asks for. A stage is lanes side by side (" | "), a lane a list
@@ -199,6 +201,7 @@ PY
   done
   "$chute" sweep index "$out" -o "$out" --markdown "$out/runs.md"
   /usr/bin/python3 "$here/checks.py" "$out"
+  (cd "$repo" && /usr/bin/python3 "$here/report.py" "$chute")
 }
 
 case "${1:-}" in
