@@ -12,11 +12,14 @@ verbatim), and adds what that report does not hold:
   "Regime"), next to the paper's: the flow classes are U (layered, unidirectional), rolls (SR,
   R-, R+), supported (C, AC), AC on its own, and arrested; a transition is bracketed by the
   largest angle of one class and the smallest of the next at that H;
+- the paper's collapse (one mu(Fr) for base and walls) tested on all steady runs and on each
+  flow class alone (`chute calibrate friction`, its basal-vs-wall test);
 - the steady balance tan(theta) = mu_b + mu_w lambda on every steady run (the summary's
   balance_residual and its standard error), and whether it closes within 2 sigma.
 """
 import argparse
 import glob
+import json
 import math
 import os
 import subprocess
@@ -103,6 +106,32 @@ def main():
                 cells.append("-")
         seq = ", ".join(f"{r['theta']:g}: {r['regime'] or r['state']}" for r in at)
         L.append(f"| {H:g} | {seq} | " + " | ".join(cells) + " |")
+    # The paper's collapse, tested per flow class: does one mu(Fr) hold base and walls?
+    L += ["", "## One friction law for base and walls? (the paper's central claim)", "",
+          "`chute calibrate friction RUNS` on all steady runs and on each flow class alone: the "
+          "joint fit, the separate basal and wall fits, and the test of the separate against the "
+          "joint parameters (χ² of the difference for 2 dof).", "",
+          "| runs | n | joint μ_min, Fr0 | basal μ_min, Fr0 | wall μ_min, Fr0 | χ² (2 dof) | p | one law? |",
+          "|---|---|---|---|---|---|---|---|"]
+    steady = [r for r in rs if r["steady"]]
+    groups = [("all steady runs", steady)] + [
+        (f"{cls} ({', '.join(sorted({r['regime'] for r in steady if CLASS.get(r['regime']) == cls}))})",
+         [r for r in steady if CLASS.get(r["regime"]) == cls]) for cls in ("U", "rolls", "supported")]
+    for name, group in groups:
+        if len(group) < 3:
+            continue
+        q = subprocess.run([a.chute, "calibrate", "friction", *[r["path"] for r in group], "--json"],
+                           capture_output=True, text=True)
+        if q.returncode != 0:
+            L.append(f"| {name} | {len(group)} | fit failed (exit {q.returncode}) | | | | | |")
+            continue
+        j = json.loads(q.stdout)
+        fit = lambda d: f"{d['mu_min']:.3f} ± {d['mu_min_stderr']:.3f}, {d['fr0']:.2f} ± {d['fr0_stderr']:.2f}"
+        c = j["collapse"]
+        L.append(f"| {name} | {len(group)} | {fit(j)} | {fit(j['basal'])} | {fit(j['wall'])} | "
+                 f"{c['chi2']:.1f} | {c['p_value']:.2g} | {'yes' if c['p_value'] >= 0.01 else '**no**'} |")
+    L += ["", "The paper: μ_min ≈ 0.22, Fr0 ≈ 5.46 for both boundaries (μ_sat fixed at the wall "
+          "friction 0.593 here)."]
     L += ["", "## The steady balance tan θ = μ_b + μ_w λ on every steady run", "",
           "| run | H | θ | V_L | residual tan θ − μ_b − μ_w λ | within 2σ |", "|---|---|---|---|---|---|"]
     n_ok = n = 0
