@@ -15,6 +15,8 @@
 #                                                 checks' tables (checks.py -> checks.md) and
 #                                                 the calibration report (report.py ->
 #                                                 data/dem/calibration/report.md)
+#   scenes/campaign/run_campaign.sh publish      export, then the indexes, the paper's figures
+#                                                 and the validation from the committed files
 # SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
 #
 # Stages, in the order issue 22 asks for. A stage is lanes side by side (" | "), a lane a list
@@ -204,6 +206,37 @@ PY
   (cd "$repo" && /usr/bin/python3 "$here/report.py" "$chute")
 }
 
+# Everything downstream of the exports, from the committed files only: the dataset's indexes,
+# the paper's figures (data/dem/figures, the six paper notebooks at H = 6), the out-of-sample
+# validation (docs/validation, both wall-load routes, and its figures). The tables of the
+# READMEs that say what the figures show stay written by hand.
+cmd_publish() {
+  cmd_export
+  local b="$repo/build/chute" nb
+  [[ -x $b ]] || { echo "run_campaign: publish needs the work tree's build ($b): bash .ci/setup" >&2; exit 2; }
+  cd "$repo"
+  "$b" sweep index data/dem -o data/dem > /dev/null
+  shopt -s nullglob
+  local h4=(data/dem/H4_theta*.h5) map=(data/dem/H4_theta*.h5 data/dem/campaign/H*_theta*.h5)
+  "$b" sweep index "${h4[@]}" data/dem/campaign -o data/dem/figures > /dev/null
+  for nb in notebooks/paper_*.ipynb; do
+    CHUTE_INDEX=$repo/data/dem/figures/index.csv CHUTE_FIGURES=$repo/data/dem/figures CHUTE_HOLDUP=6 \
+    CHUTE_REQUIRE_DATA=1 MPLBACKEND=Agg PYTHONDONTWRITEBYTECODE=1 \
+      /usr/bin/python3 -m nbconvert --to notebook --execute --output-dir /tmp "$nb" > /dev/null 2>&1 ||
+      { echo "run_campaign: $nb failed" >&2; exit 1; }
+  done
+  for route in direct moment; do
+    "$b" validate "${map[@]}" --train-holdups 4 -o "docs/validation/$route" --wall-load "$route" \
+      > /dev/null || true # exit 1: a held-out run misses a target (a result, in validate.md)
+  done
+  VALIDATE_JSON=$repo/docs/validation/direct/validate.json,$repo/docs/validation/moment/validate.json \
+  OUT_DIR=$repo/docs/validation/figures CHUTE_REQUIRE_DATA=1 MPLBACKEND=Agg \
+    /usr/bin/python3 -m nbconvert --to markdown --execute --output-dir /tmp --output validation \
+    notebooks/validation.ipynb > /dev/null 2>&1 || { echo "run_campaign: validation.ipynb failed" >&2; exit 1; }
+  /usr/bin/python3 docs/validation/paper_closures.py "$b" > /dev/null
+  echo "run_campaign: published; the summary table of docs/validation.md is in /tmp/validation.md"
+}
+
 case "${1:-}" in
   stop) pkill -TERM -f "run_campaign.running.sh run" || true
         pkill -TERM -f "sweep run .* --out $state/" || true ;;
@@ -211,5 +244,6 @@ case "${1:-}" in
   run) cmd_run ;;
   status) cmd_status ;;
   export) cmd_export ;;
-  *) echo "usage: $0 install|run|stop|status|export" >&2; exit 2 ;;
+  publish) cmd_publish ;;
+  *) echo "usage: $0 install|run|stop|status|export|publish" >&2; exit 2 ;;
 esac
