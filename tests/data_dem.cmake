@@ -14,3 +14,10 @@ set_tests_properties("data: calibrate the closures on the committed DEM runs"
 add_test(NAME "data: campaign checks tables"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_checks.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties("data: campaign checks tables" PROPERTIES LABELS "data" TIMEOUT 120)
+
+# The campaign's calibration report (scenes/campaign/report.py) on synthetic runs of known truth.
+add_test(NAME "data: campaign calibration report"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/campaign_report.sh $<TARGET_FILE:chute>
+                 ${CMAKE_SOURCE_DIR})
+set_tests_properties("data: campaign calibration report" PROPERTIES LABELS "data;calibration"
+                     TIMEOUT 120)
