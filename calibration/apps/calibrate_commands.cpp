@@ -305,6 +305,7 @@ void run_closures(const ClosureArgs& a) {
        paper_line(paper::boundary_slope, paper::boundary_intercept)},
       {"slip", &c.slip, paper_line(paper::slip_slope, paper::slip_intercept)},
       {"wall_load", &c.wall_load, paper_wall_load()},
+      {"transverse_stress", &c.transverse_viscosity, {}}, // the paper has no transverse closure
   };
   std::vector<std::string> failed;
   for (const auto& it : items)

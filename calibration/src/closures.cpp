@@ -393,6 +393,23 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
                    : fit_wall_load(in.runs, opt.wall_load, notes_skipped);
       },
       c.wall_load);
+  // 5. the transverse viscosity, through the basal closures the model will be run with: the
+  // basal friction ([friction_basal] when written, else [friction]) and the V_b relation.
+  const std::optional<FitResult>& fb =
+      c.friction_basal && c.friction_basal->ok() ? c.friction_basal : c.friction;
+  if (fb && fb->ok() && c.boundary_basal && c.boundary_basal->ok()) {
+    const laws::BoundaryVelocity vb{c.boundary_basal->value("slope"),
+                                    c.boundary_basal->value("intercept"), c.alpha_used};
+    attempt(
+        "transverse viscosity",
+        [&] {
+          return fit_transverse_viscosity(
+              transverse_viscosity_points(in.runs, friction_law(*fb), vb, notes_skipped));
+        },
+        c.transverse_viscosity);
+  } else {
+    c.notes.push_back("transverse viscosity: not fitted (needs the basal friction and V_b fits)");
+  }
   c.skipped.insert(c.skipped.end(), notes_skipped.begin(), notes_skipped.end());
   return c;
 }

@@ -310,6 +310,20 @@ std::string calibration_toml(const Closures& c, const Provenance& prov) {
   } else {
     omitted(os, "wall_load", c.wall_load);
   }
+
+  if (c.transverse_viscosity && c.transverse_viscosity->ok()) {
+    const FitResult& t = *c.transverse_viscosity;
+    os << "\n[transverse_stress]  # transverse model: T = eta du/dy, "
+          "eta = H D (a sqrt(g H cos theta) + b |u|)\n";
+    toml_comments(os, t);
+    os << "form = \"viscous\"\n";
+    toml_fit_keys(os, t, {"a", "b"});
+    os << "covariance = [[" << tn(t.covariance[0]) << ", " << tn(t.covariance[1]) << "], ["
+       << tn(t.covariance[2]) << ", " << tn(t.covariance[3]) << "]]  # order a, b\n";
+    toml_stats(os, t);
+  } else {
+    omitted(os, "transverse_stress", c.transverse_viscosity);
+  }
   return os.str();
 }
 

@@ -62,7 +62,7 @@ chute::laws::WallFriction read_friction(const Table& t) {
 }
 
 // The keys a calibration file may hold: what calibration_toml (calibration/src/output.cpp)
-// writes, and [rheology], written by hand. Anything else is a misspelling or another tool's file.
+// writes, and [rheology], written by hand or by `chute calibrate rheology`. Anything else is a misspelling or another tool's file.
 const std::vector<std::string> kTopKeys = {"format",  "format_version", "code_version",
                                            "created", "command",        "runs"};
 const std::vector<std::string> kFrictionKeys = {
@@ -84,6 +84,8 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kTables = {
      {"form", "phi", "c0", "c0_stderr", "c1", "c1_stderr", "p", "p_stderr", "chi2_dof",
       "n_points"}},
     {"rheology", {"mu_s", "mu_2", "i0", "shear_rate_reg"}},
+    {"transverse_stress",
+     {"form", "a", "a_stderr", "b", "b_stderr", "covariance", "chi2_dof", "n_points"}},
 };
 
 std::string join(const std::vector<std::string>& v, const char* open, const char* close) {
@@ -139,6 +141,10 @@ void check_keys(const toml::table& root, const std::string& path) {
 }
 
 } // namespace
+
+const char* to_string(TransverseStress::Form f) noexcept {
+  return f == TransverseStress::Form::viscous ? "viscous" : "mu_i";
+}
 
 Calibration paper_calibration() {
   Calibration c;
@@ -240,6 +246,26 @@ Calibration read_calibration(const std::string& path) {
     c.notes.emplace_back(hydrostatic_note());
   }
 
+  // [transverse_stress] picks the transverse model's stress closure; without it (older files)
+  // the mu(I) of [rheology] or its default is used, as before.
+  bool viscous = false;
+  if (const auto* t = table("transverse_stress")) {
+    Table s{t, path, "transverse_stress"};
+    const auto form = (*t)["form"].value<std::string>();
+    if (!form || (*form != "viscous" && *form != "mu_i"))
+      throw InputError(path + ": [transverse_stress] form = \"" + form.value_or("") +
+                       "\" is not known; allowed: \"viscous\", \"mu_i\"");
+    if (*form == "viscous") {
+      viscous = true;
+      c.transverse_stress.form = TransverseStress::Form::viscous;
+      c.transverse_stress.a = s.number_in("a", 0.0, 1e6, "[0, 1e6]");
+      c.transverse_stress.b = s.number_in("b", 0.0, 1e6, "[0, 1e6]");
+      if (!(c.transverse_stress.a > 0.0 || c.transverse_stress.b > 0.0))
+        throw InputError(path + ": [transverse_stress] a = 0 and b = 0: the viscous form needs " +
+                         "a > 0 or b > 0 (a zero viscosity leaves the width uncoupled)");
+    }
+  }
+
   if (const auto* t = table("rheology")) {
     Table s{t, path, "rheology"};
     c.rheology.mu_s = s.number_in("mu_s", 0.0, 10.0, "[0, 10]");
@@ -247,7 +273,7 @@ Calibration read_calibration(const std::string& path) {
     c.rheology.i0 = s.number_in("i0", 1e-9, 1e9, "(0, 1e9]");
     if (t->contains("shear_rate_reg"))
       c.rheology.shear_rate_reg = s.number_in("shear_rate_reg", 1e-12, 1.0, "(0, 1]");
-  } else {
+  } else if (!viscous) {
     c.notes.emplace_back(kRheologyNote);
   }
   return c;

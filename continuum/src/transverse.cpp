@@ -14,7 +14,7 @@ namespace chute::continuum {
 TransverseModel::TransverseModel(const Calibration& c, const Scene& scene, int cells,
                                  double friction_reg)
     : scene_(scene), cells_(cells), mu_b_(c.friction_basal), mu_w_(c.friction_wall),
-      v_b_(c.basal_velocity), load_(c.wall_load), rheo_(c.rheology) {
+      v_b_(c.basal_velocity), load_(c.wall_load), rheo_(c.rheology), stress_(c.transverse_stress) {
   validate(scene);
   if (!scene.has_walls())
     throw InputError("width = periodic: the transverse model needs side walls (give --width W, "
@@ -32,6 +32,8 @@ TransverseModel::TransverseModel(const Calibration& c, const Scene& scene, int c
   sqrt_p_ = std::sqrt(0.5 * cos_ * h);    // sqrt of the depth-averaged pressure
   u_r_ = friction_reg;
   gain_b_ = v_b_.d_dv(h);
+  visc_dense_ = stress_.a * h * sqrt_hc_;
+  visc_kinetic_ = stress_.b * h;
 }
 
 double TransverseModel::friction_sign(double u) const noexcept {
@@ -59,16 +61,27 @@ double TransverseModel::basal_source_du(double u) const noexcept {
   // d/du [mu(|u|) r(u)] = mu' sign(u) r + mu r' ; sign(u) r = |r|
   return -scene_.holdup * cos_ * (dmu * std::abs(r) + mu_b_(fr) * friction_sign_du(u));
 }
-double TransverseModel::shear_stress(double s) const noexcept {
+// Viscous form: eta = H D (a sqrt(g H cos) + b |u|), |u| smoothed by u_r so that eta is
+// differentiable at u = 0 (docs/continuum.md, "Transverse model").
+double TransverseModel::shear_stress(double s, double u) const noexcept {
+  if (stress_.form == TransverseStress::Form::viscous)
+    return (visc_dense_ + visc_kinetic_ * std::sqrt(u * u + u_r_ * u_r_)) * s;
   const double eps = rheo_.shear_rate_reg;
   const double se = std::sqrt(s * s + eps * eps);
   return pi_ * rheo_.mu(se / sqrt_p_) * s / se; // regularised mu(I) (docs/continuum.md)
 }
-double TransverseModel::shear_stress_ds(double s) const noexcept {
+double TransverseModel::shear_stress_ds(double s, double u) const noexcept {
+  if (stress_.form == TransverseStress::Form::viscous)
+    return visc_dense_ + visc_kinetic_ * std::sqrt(u * u + u_r_ * u_r_);
   const double eps = rheo_.shear_rate_reg;
   const double q = s * s + eps * eps, se = std::sqrt(q);
   const double i = se / sqrt_p_;
   return pi_ * (rheo_.d_di(i) / sqrt_p_ * s * s / q + rheo_.mu(i) * eps * eps / (q * se));
+}
+double TransverseModel::shear_stress_du(double s, double u) const noexcept {
+  if (stress_.form == TransverseStress::Form::viscous)
+    return visc_kinetic_ * u / std::sqrt(u * u + u_r_ * u_r_) * s;
+  return 0.0;
 }
 double TransverseModel::wall_friction(double u) const noexcept {
   return mu_w_(std::abs(u) / sqrt_hc_) * friction_sign(u); // paper sec. 6, V_w = u(wall)
@@ -101,7 +114,7 @@ void TransverseModel::rhs(double t, const double* u, double* f) const noexcept {
   double t_left = wall_stress(u[0], lam) + (forcing_.left ? forcing_.left(t) : 0.0);
   for (int i = 0; i <= n; ++i) {
     const double t_right =
-        i < n ? shear_stress((u[i + 1] - u[i]) / dy_)
+        i < n ? shear_stress((u[i + 1] - u[i]) / dy_, 0.5 * (u[i] + u[i + 1]))
               : -wall_stress(u[n], lam) + (forcing_.right ? forcing_.right(t) : 0.0);
     double src = basal_source(u[i]);
     if (forcing_.source) src += forcing_.source(t, y(i));
@@ -115,17 +128,25 @@ void TransverseModel::jacobian(const double* u, double* lower, double* diag,
   const int n = cells_;
   const double lam = lambda(mean(u));
   const double h = scene_.holdup;
-  double g_left = 0.0; // T'(s_{i-1/2}) / dy
+  // Face i+1/2: T(s, u_f), s = (u_{i+1} - u_i) / dy, u_f = (u_i + u_{i+1}) / 2, so
+  // dT/du_{i+1} = g + k and dT/du_i = -g + k with g = T_s / dy, k = T_u / 2.
+  double g_left = 0.0, k_left = 0.0;
   for (int i = 0; i <= n; ++i) {
-    const double g_right = i < n ? shear_stress_ds((u[i + 1] - u[i]) / dy_) / dy_ : 0.0;
-    double d = weight(i) * basal_source_du(u[i]) - g_right - g_left;
+    double g_right = 0.0, k_right = 0.0;
+    if (i < n) {
+      const double s = (u[i + 1] - u[i]) / dy_, uf = 0.5 * (u[i] + u[i + 1]);
+      g_right = shear_stress_ds(s, uf) / dy_;
+      k_right = 0.5 * shear_stress_du(s, uf);
+    }
+    double d = weight(i) * basal_source_du(u[i]) - g_right + k_right - g_left - k_left;
     if (i == 0) d -= wall_stress_du(u[0], lam);
     if (i == n) d -= wall_stress_du(u[n], lam);
     const double scale = 1.0 / (weight(i) * h);
     diag[i] = d * scale;
-    lower[i] = i > 0 ? g_left * scale : 0.0;
-    upper[i] = i < n ? g_right * scale : 0.0;
+    lower[i] = i > 0 ? (g_left - k_left) * scale : 0.0;
+    upper[i] = i < n ? (g_right + k_right) * scale : 0.0;
     g_left = g_right;
+    k_left = k_right;
   }
 }
 
@@ -255,7 +276,10 @@ Prediction predict_transverse(const Calibration& calib, const Scene& scene,
   TransverseIntegrator integ(model, u, opt.rtol, opt.atol, opt.max_steps);
   const double v_cap = opt.froude_cap * model.froude_scale();
   // Creep of the regularised rheology (shear rates <= eps across the width) is not flow.
-  const double v_stop = std::max(opt.stop_velocity, calib.rheology.shear_rate_reg * scene.width);
+  const double creep = calib.transverse_stress.form == TransverseStress::Form::mu_i
+                           ? calib.rheology.shear_rate_reg * scene.width
+                           : 0.0;
+  const double v_stop = std::max(opt.stop_velocity, creep);
   std::vector<double> f(n), lower(n), diag(n), upper(n), cp(n);
   Status status = Status::steady;
   bool done = false, held_before = false;
@@ -332,7 +356,7 @@ Prediction predict_transverse(const Calibration& calib, const Scene& scene,
   p.vx_y = u;
   if (status == Status::arrested) {
     p.notes.emplace_back("arrested: max u below " + json_number(v_stop) +
-                         " (creep of the regularised rheology, eps W)");
+                         (creep > 0.0 ? " (creep of the regularised rheology, eps W)" : ""));
     p.mu_b = p.mu_w = kNaN;
   }
   return p;

@@ -165,3 +165,44 @@ TEST_CASE("paper calibration carries the paper's constants and its notes",
   CHECK(c.basal_velocity.alpha == 0.2);
   CHECK(has_note(c, "wall_load: hydrostatic default"));
 }
+
+TEST_CASE("calibration file: [transverse_stress] picks the viscous closure; old files keep mu(I)",
+          "[continuum][calibration][sanitize]") {
+  // A file without the table (every file before it) keeps the mu(I) stress.
+  const Calibration old = read_calibration(write_tmp("old.toml", kFull));
+  CHECK(old.transverse_stress.form == TransverseStress::Form::mu_i);
+  const std::string head = "format = \"chute-calibration\"\nformat_version = 1\n";
+  const Calibration c = read_calibration(
+      write_tmp("visc.toml", head + "[transverse_stress]\nform = \"viscous\"\na = 0.5\n"
+                                    "a_stderr = 0.01\nb = 0.03\nb_stderr = 0.002\n"
+                                    "covariance = [[1e-4, 0.0], [0.0, 4e-6]]\nchi2_dof = 2.0\n"
+                                    "n_points = 100\n"));
+  CHECK(c.transverse_stress.form == TransverseStress::Form::viscous);
+  CHECK(c.transverse_stress.a == 0.5);
+  CHECK(c.transverse_stress.b == 0.03);
+  CHECK_FALSE(has_note(c, "rheology")); // mu(I) is not used, so its default is not noted
+  const Calibration m = read_calibration(
+      write_tmp("mui.toml", head + "[transverse_stress]\nform = \"mu_i\"\n"));
+  CHECK(m.transverse_stress.form == TransverseStress::Form::mu_i);
+
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("vf.toml", head + "[transverse_stress]\nform = \"bingham\"\n")),
+      Catch::Contains("vf.toml") && Catch::Contains("[transverse_stress] form") &&
+          Catch::Contains("bingham") && Catch::Contains("viscous"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("va.toml", head + "[transverse_stress]\n"
+                                                                 "form = \"viscous\"\na = -0.1\n"
+                                                                 "b = 0.03\n")),
+                    Catch::Contains("va.toml") && Catch::Contains("[transverse_stress] a") &&
+                        Catch::Contains("-0.1") && Catch::Contains("[0, 1e6]"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("vb.toml", head + "[transverse_stress]\n"
+                                                                 "form = \"viscous\"\na = 0.5\n")),
+                    Catch::Contains("[transverse_stress] has no 'b'"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("v0.toml", head + "[transverse_stress]\n"
+                                                                 "form = \"viscous\"\na = 0\n"
+                                                                 "b = 0\n")),
+                    Catch::Contains("a > 0 or b > 0"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("vk.toml", head + "[transverse_stress]\n"
+                                                                 "form = \"viscous\"\na = 0.5\n"
+                                                                 "b = 0.1\nc = 2\n")),
+                    Catch::Contains("unknown key 'c'"));
+}

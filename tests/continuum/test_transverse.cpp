@@ -48,8 +48,46 @@ TEST_CASE("transverse analytic band Jacobian matches finite differences",
   }
 }
 
+namespace {
+// Calibration with the viscous transverse stress (docs/continuum.md, "Transverse model").
+Calibration viscous_calibration(double a, double b) {
+  Calibration c = paper_calibration();
+  c.transverse_stress.form = TransverseStress::Form::viscous;
+  c.transverse_stress.a = a;
+  c.transverse_stress.b = b;
+  return c;
+}
+} // namespace
+
+TEST_CASE("transverse analytic band Jacobian matches finite differences: viscous stress",
+          "[continuum][transverse]") {
+  const Calibration c = viscous_calibration(0.4, 0.05);
+  const TransverseModel m(c, {6.0, rad(27.0), 20.0}, 10, 1e-3);
+  const int n = m.nodes();
+  std::vector<double> u(n);
+  for (int i = 0; i < n; ++i) u[i] = 0.5 * std::sin(0.9 * i) + 0.03 * i; // u of both signs
+  std::vector<double> lo(n), di(n), up(n), fp(n), fm(n);
+  m.jacobian(u.data(), lo.data(), di.data(), up.data());
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-6;
+    auto up_ = u, um_ = u;
+    up_[j] += h;
+    um_[j] -= h;
+    m.rhs(0.0, up_.data(), fp.data());
+    m.rhs(0.0, um_.data(), fm.data());
+    for (int i = std::max(0, j - 1); i <= std::min(n - 1, j + 1); ++i) {
+      const double fd = (fp[i] - fm[i]) / (2 * h);
+      const double an = i == j ? di[i] : (j < i ? lo[i] : up[i]);
+      INFO("i " << i << " j " << j);
+      CHECK_THAT(an, WithinAbs(fd, 1e-6 * (1.0 + std::abs(fd))));
+    }
+  }
+}
+
 TEST_CASE("transverse manufactured solution converges at second order", "[continuum][transverse]") {
-  const Calibration c = paper_calibration();
+  // Both stress closures: mu(I) (T depends on s) and viscous (T depends on s and u).
+  const bool viscous = GENERATE(false, true);
+  const Calibration c = viscous ? viscous_calibration(0.3, 0.05) : paper_calibration();
   const Scene scene{4.0, rad(25.0), 10.0};
   const double w = scene.width, pi = kPi;
   // u_e = c(t) q(y): monotone in y (shear rate >> eps everywhere), both walls moving.
@@ -63,15 +101,17 @@ TEST_CASE("transverse manufactured solution converges at second order", "[contin
     TransverseModel m(c, scene, cells, 1e-6);
     const double lam = m.lambda(0.0); // hydrostatic: independent of the velocity
     TransverseModel::Forcing f;
+    // dT(s, u)/dy = T_s s_y + T_u u_y along u_e.
     f.source = [&m, &cf, &q, &qy, &qyy, h = scene.holdup](double t, double y) {
       const double u = cf(t) * q(y), s = cf(t) * qy(y);
-      return h * 0.5 * q(y) - m.basal_source(u) - m.shear_stress_ds(s) * cf(t) * qyy(y);
+      return h * 0.5 * q(y) - m.basal_source(u) - m.shear_stress_ds(s, u) * cf(t) * qyy(y) -
+             m.shear_stress_du(s, u) * s;
     };
     f.left = [&m, &cf, &q, &qy, lam](double t) {
-      return m.shear_stress(cf(t) * qy(0.0)) - m.wall_stress(cf(t) * q(0.0), lam);
+      return m.shear_stress(cf(t) * qy(0.0), cf(t) * q(0.0)) - m.wall_stress(cf(t) * q(0.0), lam);
     };
     f.right = [&m, &cf, &q, &qy, lam, w](double t) {
-      return m.shear_stress(cf(t) * qy(w)) + m.wall_stress(cf(t) * q(w), lam);
+      return m.shear_stress(cf(t) * qy(w), cf(t) * q(w)) + m.wall_stress(cf(t) * q(w), lam);
     };
     m.set_forcing(f);
     std::vector<double> u0(m.nodes());
@@ -86,13 +126,54 @@ TEST_CASE("transverse manufactured solution converges at second order", "[contin
   }
   for (size_t k = 1; k < errors.size(); ++k) {
     const double order = std::log(errors[k - 1] / errors[k]) / std::log(2.0);
-    INFO("cells " << grids[k] << " error " << errors[k] << " observed order " << order);
+    INFO((viscous ? "viscous" : "mu(I)") << " cells " << grids[k] << " error " << errors[k]
+                                         << " observed order " << order);
     CHECK(order > 1.8);
     CHECK(order < 2.3);
   }
   WARN("manufactured solution max errors (10..160 cells): " << errors[0] << " " << errors[1] << " "
                                                             << errors[2] << " " << errors[3] << " "
                                                             << errors[4]);
+}
+
+TEST_CASE("transverse viscous stress: constant viscosity, linear friction, cosh profile",
+          "[continuum][transverse]") {
+  // eta = a H sqrt(H cos) (b = 0), basal and wall friction linear in u (mu(Fr) with Fr0 -> inf,
+  // mu_sat - mu_min = k Fr0), V_b = u, hydrostatic load: eq. (2) steady is
+  //   eta u'' = H cos k_b u / sqrt(H cos) - H (sin - cos mu_0)
+  // so u = U - A cosh((y - W/2) / l), l^2 = eta sqrt(H cos) / (H cos k_b),
+  // U = (tan - mu_0) sqrt(H cos) / k_b,
+  // and eta u'(0) = N_w (mu_w0 + k_w u(0) / sqrt(H cos)) fixes A.
+  const double a = 0.5, h = 6.0, th = rad(25.0), w = 68.0;
+  const double fr0 = 1e9, kb = 0.05, kw = 0.04, mu0 = 0.3, muw0 = 0.2;
+  Calibration c = viscous_calibration(a, 0.0);
+  c.friction_basal = {mu0, mu0 + kb * fr0, fr0};
+  c.friction_wall = {muw0, muw0 + kw * fr0, fr0};
+  c.basal_velocity = {1.0, 0.0, 0.0};
+  c.wall_load = {}; // hydrostatic
+  const Scene s{h, th, w};
+  TransverseOptions opt;
+  opt.cells = 256;
+  opt.rtol = 1e-10;
+  opt.atol = 1e-12;
+  const Prediction p = predict_transverse(c, s, opt);
+  REQUIRE(p.status == Status::steady);
+  const double cs = std::cos(th), shc = std::sqrt(h * cs);
+  const double eta = a * h * shc;
+  const double l = std::sqrt(eta * shc / (h * cs * kb));
+  const double big_u = (std::tan(th) - mu0) * shc / kb;
+  const double nw = 0.5 * h / (c.wall_load.phi * w) * h * w * cs; // lambda_h H W cos / 2
+  const double ch = std::cosh(0.5 * w / l), sh = std::sinh(0.5 * w / l);
+  const double big_a = nw * (muw0 + kw * big_u / shc) / (eta * sh / l + nw * kw * ch / shc);
+  double err = 0.0, scale = 0.0;
+  for (size_t i = 0; i < p.y.size(); ++i) {
+    const double exact = big_u - big_a * std::cosh((p.y[i] - 0.5 * w) / l);
+    err = std::max(err, std::abs(p.vx_y[i] - exact));
+    scale = std::max(scale, std::abs(exact));
+  }
+  INFO("max error " << err << " of " << scale << "; l = " << l << ", U = " << big_u);
+  CHECK(big_u - big_a * ch < 0.5 * big_u); // a real wall layer: u(0) below half the core's
+  CHECK(err < 3e-4 * scale); // second order on 256 cells (measured 8e-5)
 }
 
 TEST_CASE("transverse reduces to the lumped model in the plug limit", "[continuum][transverse]") {

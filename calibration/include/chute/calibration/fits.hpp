@@ -135,6 +135,34 @@ FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs,
 FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
                                const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
 
+// ---------------------------------------------------------------- 5. transverse viscosity
+/// One face of a run's depth-averaged profile for the transverse viscosity
+/// eta = H D (a sqrt(g H cos theta) + b |u|) of the transverse model (docs/calibration.md,
+/// "Transverse viscosity").
+struct TransverseViscosityPoint {
+  double holdup = 0.0, theta = 0.0; ///< theta in radians
+  double y = 0.0;                   ///< the face's distance from the near wall
+  double u = 0.0, shear_rate = 0.0; ///< symmetrised profile at the face, du/dy
+  double stress = 0.0;              ///< T the model's steady balance needs at the face
+  double scale = 1.0;               ///< the run's RMS shear rate (residual unit)
+  std::string source;
+  double dense_factor() const noexcept;   ///< H sqrt(H cos theta), multiplies a
+  double kinetic_factor() const noexcept; ///< H |u|, multiplies b
+};
+/// Per steady run with side walls and a profile vx_y(y) on a uniform grid symmetric about W/2:
+/// the profile symmetrised about the centre line, and at each face of the lower half the stress
+/// T(y) = int_y^{W/2} H [sin - cos mu_b(Fr_b(u))] dy' (the model's steady balance, zero flux at
+/// the centre by symmetry) with the given basal closures. Runs without are skipped.
+std::vector<TransverseViscosityPoint>
+transverse_viscosity_points(const std::vector<runfile::RunSummary>& runs,
+                            const laws::WallFriction& basal_friction,
+                            const laws::BoundaryVelocity& basal_velocity,
+                            std::vector<SkippedInput>& skipped);
+/// Fits a, b > 0 (internally ln a, ln b): residual T / eta(u) - du/dy in units of the run's RMS
+/// shear rate, every run weighted alike; covariance scaled by chi2/dof.
+FitResult fit_transverse_viscosity(const std::vector<TransverseViscosityPoint>& points,
+                                   const FitOptions& options = {});
+
 // ---------------------------------------------------------------- all closures
 struct ClosureOptions {
   FrictionOptions friction;
@@ -147,6 +175,7 @@ struct Closures {
   std::optional<FitResult> friction, friction_basal, friction_wall;
   std::optional<CollapseTest> collapse;
   std::optional<FitResult> scaling, boundary_basal, boundary_wall, slip, wall_load;
+  std::optional<FitResult> transverse_viscosity; ///< [transverse_stress] form "viscous"
   double alpha_used = paper::alpha; ///< exponent of V_L/H^alpha in the boundary-velocity fits
   std::vector<std::string> notes;
   std::vector<SkippedInput> skipped;

@@ -24,6 +24,19 @@ struct Rheology {
   double d_di(double i) const noexcept { return (mu_2 - mu_s) * i0 / ((i + i0) * (i + i0)); }
 };
 
+/// The transverse model's shear-stress closure (docs/continuum.md, "Transverse model"):
+/// mu_i: T = Pi mu(I) s / s_eps with the Rheology above (the default);
+/// viscous: T = eta s with eta = H D (a sqrt(g H cos theta) + b |u|), a depth-integrated
+/// effective viscosity measured from the DEM (docs/calibration.md, "Transverse viscosity").
+/// Optional table [transverse_stress] (form, a, b) in a calibration file.
+struct TransverseStress {
+  enum class Form { mu_i, viscous };
+  Form form = Form::mu_i;
+  double a = 0.0; ///< dense part, multiplies H sqrt(g H cos theta)
+  double b = 0.0; ///< kinetic part, multiplies H |u|
+};
+const char* to_string(TransverseStress::Form f) noexcept;
+
 /// Fr_b = slope * g_b / sqrt(T_b) + intercept (paper, sec. 6). Carried for completeness; the
 /// model does not resolve g_b or T_b, so predictions do not use it.
 struct SlipLaw {
@@ -41,6 +54,7 @@ struct Calibration {
   SlipLaw slip;
   chute::laws::WallLoad wall_load;
   Rheology rheology;
+  TransverseStress transverse_stress;
   /// One line per closure that took a default, e.g. "wall_load: absent; hydrostatic default ...".
   std::vector<std::string> notes;
 };

@@ -6,6 +6,7 @@
 /// Per unit area of the base (units D = m = g = 1, stresses per grain density):
 ///   H du/dt = H [sin(theta) - cos(theta) mu_b(Fr_b(u)) r(u)] + dT/dy                      (2)
 ///   T(s) = Pi mu(I) s / s_eps,  s = du/dy,  s_eps = sqrt(s^2 + eps^2),  I = s_eps D / sqrt(P)
+/// (form mu_i), or T(s, u) = H D (a sqrt(g H cos) + b |u|) s (form viscous, TransverseStress),
 /// with the depth-integrated pressure Pi = cos(theta) H^2 / (2 phi) and the depth-averaged
 /// pressure P = cos(theta) H / 2 of a hydrostatic column of height H / phi; mu(I) is the
 /// Rheology law of the calibration. Side walls (paper sec. 6):
@@ -49,8 +50,10 @@ public:
   double basal_friction(double u) const noexcept;   // mu_b(Fr_b(u)) r(u)
   double basal_source(double u) const noexcept;     // H [sin - cos mu_b r]
   double basal_source_du(double u) const noexcept;
-  double shear_stress(double s) const noexcept; // T(s)
-  double shear_stress_ds(double s) const noexcept;
+  // T(s, u) at a face: s the shear rate, u the face velocity (the mean of its two nodes).
+  double shear_stress(double s, double u) const noexcept;
+  double shear_stress_ds(double s, double u) const noexcept;
+  double shear_stress_du(double s, double u) const noexcept;
   double wall_friction(double u) const noexcept;          // mu_w(u / sqrt(H cos)) r(u)
   double wall_normal_force(double lambda) const noexcept; // N_w
   double wall_stress(double u, double lambda) const noexcept {
@@ -84,6 +87,8 @@ private:
   double gain_b_; // slope / H^alpha
   chute::laws::WallLoad load_;
   Rheology rheo_;
+  TransverseStress stress_;
+  double visc_dense_, visc_kinetic_; // viscous form: a H sqrt(H cos), b H
   Forcing forcing_;
 };
 
