@@ -120,7 +120,9 @@ void run(const dem::RunOptions& options, dem::RunControl control) {
      << (r.steady ? "yes, since t = " + std::to_string(r.steady_since)
                   : std::string("no (marked \"not steady\")"))
      << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints
-     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n";
+     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n"
+     << "  lists: " << r.list_rebuilds << " rebuilds (" << r.wide_list_builds
+     << " from a new wide list), " << r.near_list_builds << " near lists\n";
   std::cout << os.str();
 }
 

@@ -82,7 +82,8 @@ private:
     const Vec3* const x0 = ctx.state.list.x_at_rebuild.size() == ctx.state.particles.size()
                                ? ctx.state.list.x_at_rebuild.data()
                                : nullptr;
-    const bool make_near = use_near && full && x0;
+    const bool make_near = use_near && full && x0 && work.near_wanted();
+    if (use_near && !full) work.near_used();
     // Whether the next evaluation holds a near list (the open drift gathers its bounds too).
     const bool near_next = full ? make_near : work.near_valid;
     double spread = 0; // largest |x - x0|_1 of a grain: the rounding of near_at (near_eps)

@@ -1,5 +1,6 @@
 #pragma once
 // The force loop's near list (part of ThreadWork, force_loop_work.hpp).
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -50,6 +51,27 @@ struct NearList {
   std::vector<std::array<float, 3>> near_at;
   double near_eps = 0;
   std::uint64_t near_made = 0; ///< how often the near list was made (kept across prepare())
+  /// Whether an evaluation that scans every entry makes the near list too. Not after one made
+  /// went unused (remade at the next evaluation: in a fast, dilute flow some grain moves
+  /// near_skin/2 every step, and making the list costs more than scanning it saves): then the
+  /// next 1, 2, 4 ... 64 such evaluations make none, until one made serves again. The lanes
+  /// are the same either way, so no bit depends on it. Call once per such evaluation;
+  /// near_used() at each evaluation that scans the near list.
+  bool near_wanted() noexcept {
+    if (near_pending_) {
+      near_pending_ = false;
+      near_backoff_ = near_served_ ? 0u : std::min(64u, std::max(1u, 2 * near_backoff_));
+      near_skip_ = near_backoff_;
+    }
+    if (near_skip_ > 0) {
+      --near_skip_;
+      return false;
+    }
+    near_pending_ = true;
+    near_served_ = 0;
+    return true;
+  }
+  void near_used() noexcept { ++near_served_; }
   /// True when the near list still holds for the bounds of x - x_at_rebuild - near_at that the
   /// drift gathered (lo, hi: streamwise range; yz2: largest transverse square) or, failing
   /// that, for the exact test over the grains (within_shifted); NaN positions fail both.
@@ -67,6 +89,10 @@ struct NearList {
   Vec3 since_near(const Vec3& d, std::size_t i) const noexcept {
     return d - Vec3{near_at[i][0], near_at[i][1], near_at[i][2]};
   }
+
+private:
+  bool near_pending_ = false; ///< a near list was made and not yet judged (near_wanted())
+  std::uint32_t near_served_ = 0, near_backoff_ = 0, near_skip_ = 0;
 };
 
 } // namespace chute::dem

@@ -121,6 +121,9 @@ RunOutcome Driver::run() {
   if (ctl_.on_start) ctl_.on_start();
   out_.path = path_;
   const std::uint64_t start_step = sim_->step_count();
+  const std::uint64_t rebuilds0 = sim_->neighbour_list().rebuild_count;
+  const std::uint64_t wide0 = sim_->neighbour_list().wide.build_count;
+  const std::uint64_t near0 = sim_->near_list_builds();
   if (opt_.resume.empty()) commit("running", false); // the file exists from the start
   {
     const Trip t0 = check_grains(*sim_);
@@ -239,6 +242,9 @@ RunOutcome Driver::run() {
   out_.time = sim_->time();
   out_.step = sim_->step_count();
   out_.output_seconds = output_seconds_;
+  out_.list_rebuilds = sim_->neighbour_list().rebuild_count - rebuilds0;
+  out_.wide_list_builds = sim_->neighbour_list().wide.build_count - wide0;
+  out_.near_list_builds = sim_->near_list_builds() - near0;
   return out_;
 }
 

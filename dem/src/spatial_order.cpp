@@ -89,6 +89,7 @@ void spatial_order(EngineState& s, const Periodicity& box, double skin) {
   for (std::size_t k = 0; k < n; ++k) new_of[old_of[k]] = std::uint32_t(k);
 
   relabel_pairs(s.list, new_of);
+  s.list.wide.clear(); // its grain numbers are the old ones: made anew at the rebuild
   s.walls.relabel(new_of);
   std::vector<std::uint32_t>().swap(new_of);
   permute(s.list.x_at_rebuild, old_of);

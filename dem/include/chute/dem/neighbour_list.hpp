@@ -14,33 +14,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "chute/dem/pair_entry.hpp"
 #include "chute/dem/particles.hpp"
+#include "chute/dem/wide_list.hpp"
 
 namespace chute::dem {
-
-// 12 bytes: the list is streamed every step and holds ~4 entries per grain, so its size is a
-// large part of both the memory per grain and the bytes the force loop reads.
-struct PairEntry {
-  std::uint32_t j = 0;
-  std::int32_t kx = 0;        ///< image in unwrapped coordinates (history key with j) ...
-  std::int16_t ky = 0;        ///< ... across y periods (periodic-y scenes; checked at rebuilds)
-  std::int8_t sx = 0, sy = 0; ///< j is seen at x_j + (sx L, sy W, 0); each is -1, 0 or 1
-};
-static_assert(sizeof(PairEntry) == 12);
-
-/// The order of one grain's entries: by partner, then image (the key that carries a spring
-/// across rebuilds).
-inline bool entry_less(const PairEntry& a, const PairEntry& b) noexcept {
-  if (a.j != b.j) return a.j < b.j;
-  if (a.kx != b.kx) return a.kx < b.kx;
-  return a.ky < b.ky;
-}
-
-struct Periodicity {
-  double length = 0; ///< period in x
-  double width = 0;  ///< period in y (when periodic_y) or wall distance
-  bool periodic_y = false;
-};
 
 /// Verlet's criterion up to a common streamwise shift c (NeighbourList::needs_rebuild): true when
 /// every displacement disp(i), i < n, is within sqrt(lim2) of c e_x, c the midrange of their x.
@@ -168,6 +146,11 @@ public:
   /// rebuilds as the run would have).
   int drift_columns = 1;
   std::uint64_t rebuild_count = 0;
+  /// S - s of the wide list the rebuilds select from (wide_list.hpp); 0: each rebuild searches
+  /// the cells. The list is the same either way: this decides only the cost.
+  double wide_margin = kWideMargin;
+  static constexpr double kWideMargin = 0.4;
+  WideList wide;
 
 private:
   /// history for the new list, moved in place from the old one (entries, offsets: still old).

@@ -57,6 +57,9 @@ struct RunOutcome {
   double last_file_bytes = 0;
   double wall_seconds = 0;   ///< wall time of this process's stepping loop
   double output_seconds = 0; ///< wall time of series/snapshot/tally output (this process)
+  /// This process's Verlet list rebuilds, of them made from a new wide list (the others
+  /// selected from the one held; wide_list.hpp), and near lists made (near_list.hpp).
+  std::uint64_t list_rebuilds = 0, wide_list_builds = 0, near_list_builds = 0;
 };
 
 /// Runs (or resumes) a scene. Throws InputError (bad input) or RunError (tripwire, I/O).

@@ -1,0 +1,62 @@
+#pragma once
+// The pair search the neighbour list is made from (NeighbourList::rebuild, WideList::build): by
+// cells, and the threads' parts joined in grain order, so the list does not depend on them.
+#include <cstdint>
+#include <vector>
+
+#include <omp.h>
+
+#include "chute/dem/neighbour_list.hpp"
+
+namespace chute::dem {
+
+/// Every pair j < i closer than r_i + r_j + skin at the positions p.x (wrapped into the box),
+/// through each periodic image that is, once: grain i's partners are
+/// entries[offsets[i], offsets[i + 1]), sorted by entry_less, with kx, ky the image in unwrapped
+/// coordinates (PairEntry). `expected`: about how many entries (the last list's), to reserve.
+/// Throws std::runtime_error when a transverse image index does not fit the entry.
+void cell_search(const Particles& p, const Periodicity& box, double skin, int threads,
+                 std::size_t expected, std::vector<std::uint32_t>& offsets,
+                 std::vector<PairEntry>& entries);
+
+/// The list of grains [0, n) from `partners(i, mine)`, which writes grain i's entries to
+/// mine[0, count) (growing it as needed) and returns the count. Threads take contiguous ranges
+/// and their parts are joined in order, so the list is the serial one.
+template <class Partners>
+void collect_partners(std::size_t n, int threads, std::size_t expected, Partners&& partners,
+                      std::vector<std::uint32_t>& offsets, std::vector<PairEntry>& entries) {
+  threads = std::max(1, threads);
+  offsets.assign(n + 1, 0);
+  std::vector<std::vector<PairEntry>> parts(threads);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    // Fewer threads than asked for (a thread limit): each takes every got-th part, so every
+    // part is made whatever OpenMP gives.
+    const int tid = threads > 1 ? omp_get_thread_num() : 0;
+    const int got = threads > 1 ? omp_get_num_threads() : 1;
+    std::vector<PairEntry> mine;
+    for (int k = tid; k < threads; k += got) {
+      const std::size_t i0 = n * k / threads, i1 = n * (k + 1) / threads;
+      std::vector<PairEntry>& out = parts[k];
+      out.reserve((expected + n) / threads + 16);
+      for (std::size_t i = i0; i < i1; ++i) {
+        const std::size_t count = partners(i, mine);
+        offsets[i + 1] = static_cast<std::uint32_t>(count);
+        out.insert(out.end(), mine.begin(), mine.begin() + std::ptrdiff_t(count));
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
+  entries.clear();
+  if (threads == 1) {
+    entries = std::move(parts[0]); // no second copy of the list at the peak
+  } else {
+    entries.reserve(offsets[n]);
+    for (auto& part : parts) {
+      entries.insert(entries.end(), part.begin(), part.end());
+      std::vector<PairEntry>().swap(part);
+    }
+  }
+}
+
+} // namespace chute::dem
