@@ -3,6 +3,7 @@
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config libeigen3-dev libsundials-dev libgsl-dev libhdf5-dev catch2
       libtomlplusplus-dev libcli11-dev libopenmpi-dev openmpi-bin
+      lammps  # the LAMMPS bridge test (29 Sep 2021 - Update 2 in Debian 12)
       python3-h5py python3-numpy python3-matplotlib python3-nbconvert python3-ipykernel
       paraview python3-paraview) # pvbatch, for the test `paraview: xdmf readers` (~2.5 min)
 missing=()

@@ -13,6 +13,7 @@
 #include "chute/common/json.hpp"
 #include "chute/dem/collide.hpp"
 #include "chute/dem/io/export.hpp"
+#include "chute/dem/lammps_bridge.hpp"
 #include "chute/dem/run_info.hpp"
 #include "chute/dem/run_session.hpp"
 #include "chute/dem/scene.hpp"
@@ -229,6 +230,58 @@ void add_keys(CLI::App& dem) {
   });
 }
 
+void add_export_lammps(CLI::App& dem) {
+  struct Opts {
+    std::string scene, dir;
+    std::vector<std::string> sets;
+    dem::LammpsExportOptions x;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = dem.add_subcommand("export-lammps",
+                               std::string("Write a LAMMPS input folder (") + dem::kLammpsTarget +
+                                   ") that runs the scene; import its dumps with import-lammps");
+  c->add_option("scene", o->scene, "scene file (default: the embedded default scene)");
+  c->add_option("-o,--output", o->dir, "folder to write")->required();
+  c->add_option("--set", o->sets, "override a scene key: key=value (repeatable)");
+  c->add_option("--accept", o->x.accept,
+                "export despite this named difference (repeatable; the refusal names it)");
+  c->add_flag("--overwrite", o->x.overwrite, "replace the export files in the folder");
+  c->callback([o] {
+    const dem::Scene s = scene_from(o->scene, o->sets);
+    const dem::LammpsExportReport r = dem::export_lammps(s, o->dir, o->x);
+    std::cout << "chute dem export-lammps: " << s.origin << " -> " << r.dir
+              << "\n  N = " << r.grains << ", " << r.steps
+              << " steps of dt = " << std::setprecision(10) << r.dt << ", " << r.frames
+              << " dumped frames\n";
+    for (const auto& a : r.accepted) std::cout << "  ACCEPTED DIFFERENCE " << a << "\n";
+    std::cout << "  run:    cd " << r.dir << " && mpirun -np K lmp -in in.chute.lmp\n"
+              << "  import: chute dem import-lammps " << r.dir << " -o RUN.h5\n";
+  });
+}
+
+void add_import_lammps(CLI::App& dem) {
+  struct Opts {
+    std::string dir, out;
+    dem::LammpsImportOptions x;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = dem.add_subcommand("import-lammps",
+                               "Read the dumps of an export-lammps folder after LAMMPS ran in it "
+                               "and write a chute run file");
+  c->add_option("dir", o->dir, "the export folder")->required();
+  c->add_option("-o,--output", o->out, "run file to write (HDF5)")->required();
+  c->add_flag("--overwrite", o->x.overwrite, "replace an existing run file");
+  c->add_flag("--quiet", o->x.quiet, "no progress output");
+  c->callback([o] {
+    const dem::RunOutcome r = dem::import_lammps(o->dir, o->out, o->x);
+    std::cout << "chute dem import-lammps: " << r.state << " at t = " << r.time << " (" << r.step
+              << " steps)\n  V_L = " << r.v_l;
+    if (std::isfinite(r.v_l_stderr)) std::cout << " +- " << r.v_l_stderr;
+    std::cout << "\n  steady: " << (r.steady ? "yes" : "no (marked \"not steady\")")
+              << "\n  file: " << r.path << "\n";
+  });
+}
+
 } // namespace
 
 void add_dem_commands(CLI::App& app) {
@@ -239,6 +292,8 @@ void add_dem_commands(CLI::App& app) {
   add_keys(*dem);
   add_export(*dem);
   add_info(*dem);
+  add_export_lammps(*dem);
+  add_import_lammps(*dem);
 }
 
 } // namespace chute::cli

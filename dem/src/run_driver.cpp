@@ -134,7 +134,7 @@ void Driver::write_static(hid_t f) const {
     h5::Handle g = h5::create_group(f, "parameters");
     h5::attr(g.id(), "dt", contacts_.dt);
     h5::attr(g.id(), "dt_source", contacts_.dt_source);
-    h5::attr(g.id(), "force_loop", sim_->force_loop_name());
+    h5::attr(g.id(), "force_loop", opt_.replay ? opt_.replay->engine() : sim_->force_loop_name());
     h5::attr(g.id(), "rotation", sim_->rotation_enabled());
     h5::attr(g.id(), "threads", sim_->threads());
     const std::pair<const char*, const ContactCoefficients*> types[] = {
@@ -171,6 +171,12 @@ void Driver::write_static(hid_t f) const {
     h5::attr(g.id(), "resumes", ds_.resumes);
     h5::attr(g.id(), "wall_seconds", ds_.wall_seconds);
     h5::attr(g.id(), "sessions", ds_.sessions);
+    // Who stepped the grains: chute, or the engine whose recorded run was replayed.
+    if (!opt_.replay)
+      h5::attr(g.id(), "engine", std::string("chute"));
+    else
+      for (const auto& [key, value] : opt_.replay->provenance())
+        h5::attr(g.id(), key.c_str(), value);
   }
   if (cont_) write_continuation(f, *cont_);
 }

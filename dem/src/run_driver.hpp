@@ -8,6 +8,7 @@
 //   run_series.cpp        the observables series and the steady-state decisions taken on it
 //   run_tripwire.cpp      a tripped run's checkpoint and error
 //   run_progress.cpp      the progress line's interval
+//   run_replay.cpp        another engine's recorded run replayed through the same schedule
 #include <hdf5.h>
 
 #include <array>
@@ -74,7 +75,12 @@ public:
   RunOutcome run();
 
 private:
-  void setup_fresh();
+  /// `given`: the first state (a replay's step 0) instead of the scene's initial packing.
+  void setup_fresh(Particles* given = nullptr);
+  RunOutcome replay();
+  /// The first step after `after` that the schedule measures (series, sample, snapshot) or
+  /// ends at.
+  std::uint64_t next_scheduled(std::uint64_t after) const;
   void setup_resume();
   void schedule();
   SeriesRow measure(const StepTally& t) const;

@@ -21,6 +21,7 @@ std::string run_info(const std::string& path, bool json) {
   h5::Quiet quiet;
   h5::Handle f = h5::open_file(path, false);
   std::string scene_text, origin, code_version, start, end, trip_msg, interrupted;
+  std::string engine = "chute", engine_version, engine_ranks; // older files: chute stepped them
   double t_ckpt = kNaN, dt = kNaN;
   long long grains = -1, snaps = 0, series = 0;
   if (h5::exists(f.id(), "scene")) {
@@ -34,7 +35,12 @@ std::string run_info(const std::string& path, bool json) {
     h5::read_attr(g.id(), "code_version", code_version);
     h5::read_attr(g.id(), "start_time", start);
     h5::read_attr(g.id(), "end_time", end);
+    h5::read_attr(g.id(), "engine", engine);
+    h5::read_attr(g.id(), "engine_version", engine_version);
+    h5::read_attr(g.id(), "engine_ranks", engine_ranks);
   }
+  if (!engine_version.empty()) engine += " " + engine_version;
+  if (!engine_ranks.empty()) engine += ", " + engine_ranks + " ranks";
   if (h5::exists(f.id(), "parameters")) {
     h5::Handle g = h5::open_group(f.id(), "parameters");
     h5::read_attr(g.id(), "dt", dt);
@@ -73,6 +79,7 @@ std::string run_info(const std::string& path, bool json) {
        << ", \"stiffness\": " << json_number(s.stiffness) << ", \"grains\": " << grains
        << ", \"dt\": " << json_number(dt) << ", \"checkpoint_time\": " << json_number(t_ckpt)
        << ", \"snapshots\": " << snaps << ", \"series_samples\": " << series
+       << ", \"engine\": " << json_string(engine)
        << ", \"code_version\": " << json_string(code_version)
        << ", \"start_time\": " << json_string(start) << ", \"end_time\": " << json_string(end)
        << ", \"interrupted_by\": " << json_string(interrupted)
@@ -103,8 +110,8 @@ std::string run_info(const std::string& path, bool json) {
      << ", W = " << (std::isfinite(s.width) ? std::to_string(s.width) : std::string("periodic"))
      << "\n  friction     grain " << s.grain_friction << ", wall " << s.wall_friction
      << "; stiffness " << s.stiffness << "\n  output       " << series << " series samples, "
-     << snaps << " snapshots\n  code         " << code_version << ", " << start << " .. " << end
-     << "\n";
+     << snaps << " snapshots\n  engine       " << engine << "\n  code         " << code_version
+     << ", " << start << " .. " << end << "\n";
   if (!trip_msg.empty()) os << "  tripwire     " << trip_msg << "\n";
   os << "  summary:\n";
   for (const auto& [k, v] : s.scalars) {

@@ -59,7 +59,7 @@ void Driver::schedule() {
     cap_step_ = static_cast<std::uint64_t>(std::llround(s.max_duration / dt));
 }
 
-void Driver::setup_fresh() {
+void Driver::setup_fresh(Particles* given) {
   std::vector<std::string> sets = opt_.overrides;
   if (opt_.threads > 0) sets.push_back("run.threads=" + std::to_string(opt_.threads));
   scene_ = opt_.scene_path.empty() ? default_scene(sets) : load_scene_file(opt_.scene_path, sets);
@@ -73,7 +73,9 @@ void Driver::setup_fresh() {
     throw InputError("output file '" + path_ + "' exists; continue it with --resume " + path_ +
                      ", or replace it with --overwrite");
   contacts_ = derive_contacts(*scene_);
-  if (scene_->run_file.empty()) {
+  if (given) {
+    sim_ = std::make_unique<Simulation>(*scene_, contacts_, std::move(*given));
+  } else if (scene_->run_file.empty()) {
     sim_ = std::make_unique<Simulation>(*scene_, contacts_, initial_particles(*scene_));
   } else {
     ContinuationSource src;
@@ -101,6 +103,7 @@ void Driver::setup_fresh() {
 
 RunOutcome Driver::run() {
   session_start_ = utc_now_iso();
+  if (opt_.replay) return replay();
   if (opt_.resume.empty())
     setup_fresh();
   else

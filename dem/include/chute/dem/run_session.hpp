@@ -16,11 +16,40 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "chute/dem/simulation.hpp"
 
 namespace chute::dem {
+
+/// One recorded state of a run of the same scene by another engine (chute dem import-lammps):
+/// the grains after step `step` and what that engine measured on that step.
+struct ReplayFrame {
+  std::uint64_t step = 0;
+  Particles grains; ///< in id order, radius and mass as that engine had them
+  StepTally tally;  ///< wall forces, contacts, largest overlap; elastic energy may be NaN
+  bool has_records = false;
+  std::vector<ContactRecord> records; ///< every contact, when has_records (contact stresses)
+};
+
+/// A recorded trajectory that the driver replays instead of stepping: the series, the steady
+/// state, the diagnostics, the summary and the run file are then made by the same code as for a
+/// chute run, from the other engine's states. Frames come in increasing step order and must
+/// include step 0 and every step the scene's schedule measures (series, samples, snapshots,
+/// the last); other frames are skipped.
+class ReplaySource {
+public:
+  virtual ~ReplaySource() = default;
+  /// The next frame; false at the end.
+  virtual bool next(ReplayFrame& frame) = 0;
+  /// Attributes for /provenance (engine, engine_version, engine_command, ...).
+  virtual std::vector<std::pair<std::string, std::string>> provenance() const = 0;
+  /// The engine's name in messages and in /parameters@force_loop.
+  virtual std::string engine() const = 0;
+  /// Stepping wall time the engine reported (seconds; NaN when unknown).
+  virtual double wall_seconds() const = 0;
+};
 
 struct RunOptions {
   std::string scene_path;
@@ -29,6 +58,8 @@ struct RunOptions {
   int threads = 0;
   std::string resume;
   bool quiet = false;
+  /// Replay this trajectory instead of stepping (not owned; a fresh run only, no --resume).
+  ReplaySource* replay = nullptr;
 };
 
 struct RunControl {

@@ -1,0 +1,8 @@
+# The LAMMPS bridge (chute dem export-lammps / import-lammps) against chute's own run of the same
+# scene, LAMMPS on 1 and 2 ranks. Needs Debian's lammps (.ci/setup-deps.sh); without lmp the
+# script exits 77 and ctest reports the test as skipped, not passed.
+add_test(NAME "lammps: export, run on 1 and 2 ranks, import, agree"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/lammps_bridge.sh $<TARGET_FILE:chute>
+                 ${MPIEXEC_EXECUTABLE})
+set_tests_properties("lammps: export, run on 1 and 2 ranks, import, agree" PROPERTIES
+                     LABELS "dem;lammps;cli" TIMEOUT 600 SKIP_RETURN_CODE 77)
