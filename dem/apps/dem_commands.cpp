@@ -1,12 +1,18 @@
 // `chute dem ...`: parse, validate, call the engine, print. No physics here; the process control
 // of a run (signals, exit codes) is here, not in the engine.
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "chute/cli/registry.hpp"
 #include "chute/common/error.hpp"
@@ -18,6 +24,7 @@
 #include "chute/dem/run_session.hpp"
 #include "chute/dem/scene.hpp"
 #include "chute/dem/units.hpp"
+#include "chute/process/child.hpp"
 #include "chute/process/stop_signals.hpp"
 
 namespace chute::cli {
@@ -282,6 +289,118 @@ void add_import_lammps(CLI::App& dem) {
   });
 }
 
+/// A program named without a '/' as the shell finds it on PATH; empty when it is not there.
+std::string on_path(const std::string& program) {
+  if (program.find('/') != std::string::npos) return program;
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path ? path : "");
+  for (std::string d; std::getline(dirs, d, ':');) {
+    const std::string f = (d.empty() ? std::string(".") : d) + "/" + program;
+    if (::access(f.c_str(), X_OK) == 0) return f;
+  }
+  return {};
+}
+
+/// `chute dem run-lammps`: export, LAMMPS in the export folder (mpirun -np K lmp), import: one
+/// command per run, what a sweep point with engine = "lammps" runs. SIGINT/SIGTERM stop LAMMPS
+/// (nothing to resume: a LAMMPS run starts again) and exit 128 + signal.
+void add_run_lammps(CLI::App& dem) {
+  struct Opts {
+    std::string scene, out, work, lmp = "lmp", mpirun = "mpirun";
+    std::vector<std::string> sets;
+    int ranks = 1, threads = 0;
+    dem::LammpsExportOptions x;
+    bool overwrite = false, quiet = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* c = dem.add_subcommand("run-lammps", "Run a scene in LAMMPS (export-lammps, mpirun -np K "
+                                             "lmp, import-lammps): a chute run file made by "
+                                             "LAMMPS");
+  c->add_option("scene", o->scene, "scene file (default: the embedded default scene)");
+  c->add_option("-o,--output", o->out, "run file to write (HDF5)")->required();
+  c->add_option("--set", o->sets, "override a scene key: key=value (repeatable)");
+  c->add_option("--ranks", o->ranks, "MPI ranks of LAMMPS (1: lmp alone, no mpirun)");
+  c->add_option("--lmp", o->lmp, "the LAMMPS executable (default lmp)");
+  c->add_option("--mpirun", o->mpirun, "the MPI launcher (default mpirun)");
+  c->add_option("--work", o->work, "export folder (default: RUN.lammps next to RUN.h5)");
+  c->add_option("--accept", o->x.accept, "export despite this named difference (repeatable)");
+  c->add_option("--threads", o->threads, "ignored (a sweep passes it; LAMMPS runs its ranks)");
+  c->add_flag("--overwrite", o->overwrite, "replace an existing run file");
+  c->add_flag("--quiet", o->quiet, "no progress output");
+  c->callback([o] {
+    if (o->ranks < 1)
+      throw InputError(out_of_range_message("--ranks", std::to_string(o->ranks), ">= 1"));
+    if (std::filesystem::exists(o->out) && !o->overwrite)
+      throw InputError("output file '" + o->out + "' exists; replace it with --overwrite");
+    const dem::Scene s = scene_from(o->scene, o->sets);
+    const std::string work = o->work.empty() ? o->out + ".lammps" : o->work;
+    o->x.overwrite = true; // the folder is this command's: a rerun starts LAMMPS again
+    dem::export_lammps(s, work, o->x);
+    process::Command cmd;
+    const std::string lmp = on_path(o->lmp), mpirun = on_path(o->mpirun);
+    if (lmp.empty())
+      throw InputError("--lmp " + o->lmp + ": not found on PATH (Debian: apt-get install lammps)");
+    if (o->ranks > 1 && mpirun.empty())
+      throw InputError("--mpirun " + o->mpirun + ": not found on PATH");
+    const std::vector<std::string> lmp_args = {"-in",        "in.chute.lmp", "-log",
+                                               "log.lammps", "-screen",      "none"};
+    if (o->ranks > 1) {
+      cmd.program = mpirun;
+      cmd.argv = {mpirun, "-np", std::to_string(o->ranks)};
+      if (::geteuid() == 0) cmd.argv.push_back("--allow-run-as-root");
+      cmd.argv.push_back(lmp);
+    } else {
+      cmd.program = lmp;
+      cmd.argv = {lmp};
+    }
+    cmd.argv.insert(cmd.argv.end(), lmp_args.begin(), lmp_args.end());
+    cmd.env = process::environment();
+    cmd.env.push_back("OMP_NUM_THREADS=1");
+    cmd.dir = work;
+    cmd.out = "lammps.out";
+    std::string shown;
+    for (const auto& a : cmd.argv) shown += (shown.empty() ? "" : " ") + a;
+    if (!o->quiet) std::cerr << "chute dem run-lammps: cd " << work << " && " << shown << "\n";
+    std::optional<process::StopSignals> signals;
+    signals.emplace();
+    std::string why;
+    const pid_t pid = process::spawn(cmd, why);
+    if (pid < 0) throw RunError("cannot start " + cmd.program + ": " + why);
+    std::optional<int> rc;
+    bool forwarded = false;
+    while (!(rc = process::poll_exit_code(pid))) {
+      if (process::StopSignals::received() && !forwarded) {
+        ::kill(pid, SIGTERM); // LAMMPS has no checkpoint here: it just stops
+        forwarded = true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    const int sig = process::StopSignals::received();
+    signals.reset();
+    if (sig) {
+      std::cout << "chute dem run-lammps: stopped by signal " << sig
+                << "; nothing to resume (run it again)\n";
+      std::exit(128 + sig);
+    }
+    if (*rc != 0) {
+      std::ifstream log(work + "/log.lammps");
+      std::string line, last;
+      while (std::getline(log, line))
+        if (!line.empty()) last = line;
+      throw RunError("LAMMPS (" + shown + ", in " + work + ") exited " + std::to_string(*rc) +
+                     (last.empty() ? std::string() : "; its log ends: " + last) + "; see " + work +
+                     "/lammps.out");
+    }
+    dem::LammpsImportOptions io;
+    io.overwrite = o->overwrite;
+    io.quiet = o->quiet;
+    const dem::RunOutcome r = dem::import_lammps(work, o->out, io);
+    std::cout << "chute dem run-lammps: " << r.state << " at t = " << r.time << " (" << r.step
+              << " steps, LAMMPS on " << o->ranks << " rank" << (o->ranks > 1 ? "s" : "")
+              << ")\n  V_L = " << r.v_l << "\n  file: " << r.path << "\n";
+  });
+}
+
 } // namespace
 
 void add_dem_commands(CLI::App& app) {
@@ -294,6 +413,7 @@ void add_dem_commands(CLI::App& app) {
   add_info(*dem);
   add_export_lammps(*dem);
   add_import_lammps(*dem);
+  add_run_lammps(*dem);
 }
 
 } // namespace chute::cli

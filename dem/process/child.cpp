@@ -39,6 +39,8 @@ pid_t spawn(const Command& c, std::string& why) {
   const int flags = O_WRONLY | O_CREAT | (c.append ? O_APPEND : O_TRUNC);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
+  // out and err are opened after the chdir: relative names are the child's.
+  if (!c.dir.empty()) posix_spawn_file_actions_addchdir_np(&fa, c.dir.c_str());
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&fa, 1, c.out.c_str(), flags, 0644);
   if (c.err.empty())

@@ -19,6 +19,7 @@
 #include <toml++/toml.h>
 
 #include "chute/common/error.hpp"
+#include "chute/dem/lammps_bridge.hpp"
 
 namespace chute::sweep {
 namespace fs = std::filesystem;
@@ -151,10 +152,52 @@ Grid parse_grid(const std::string& text, const std::string& path, bool load_base
   }
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
-    if (key != "base" && key != "name" && key != "vary" && key != "stiffen")
+    if (key != "base" && key != "name" && key != "vary" && key != "stiffen" && key != "engine" &&
+        key != "lammps")
       throw InputError(label + ": unknown grid key '" + key +
-                       "'; allowed: base (a scene file or a [base] table), name, [vary], "
-                       "[stiffen]");
+                       "'; allowed: base (a scene file or a [base] table), name, engine, [vary], "
+                       "[stiffen], [lammps]");
+  }
+
+  // engine and [lammps]: who steps the points (docs/cluster.md)
+  if (const toml::node* n = t.get("engine")) {
+    auto s = n->as_string();
+    if (!s || (s->get() != "chute" && s->get() != "lammps"))
+      throw InputError(label + ": engine = " + toml_of(*n) + "; allowed: \"chute\", \"lammps\"");
+    g.engine = s->get();
+  }
+  if (const toml::node* n = t.get("lammps")) {
+    const toml::table* lt = n->as_table();
+    if (!lt) throw InputError(label + ": lammps must be a table [lammps]");
+    for (const auto& [k, node] : *lt) {
+      const std::string key(k.str());
+      if (key == "ranks") {
+        const auto v = node.value<std::int64_t>();
+        if (!node.is_integer() || !v || *v < 1 || *v > 100000)
+          throw InputError(label + ": [lammps] ranks = " + toml_of(node) +
+                           "; allowed: an integer in [1, 100000]");
+        g.lammps_ranks = static_cast<int>(*v);
+      } else if (key == "lmp" || key == "mpirun") {
+        auto s = node.as_string();
+        if (!s || s->get().empty())
+          throw InputError(label + ": [lammps] " + key + " = " + toml_of(node) +
+                           "; allowed: a program name or path");
+        (key == "lmp" ? g.lammps_lmp : g.lammps_mpirun) = s->get();
+      } else if (key == "accept") {
+        auto a = node.as_array();
+        if (!a) throw InputError(label + ": [lammps] accept must be a list of difference names");
+        for (const auto& e : *a) {
+          auto s = e.as_string();
+          if (!s)
+            throw InputError(label + ": [lammps] accept holds " + toml_of(e) +
+                             "; allowed: names such as \"wall_limit_damping\"");
+          g.lammps_accept.push_back(s->get());
+        }
+      } else {
+        throw InputError(label + ": unknown key '" + key +
+                         "' in [lammps]; allowed: ranks, lmp, mpirun, accept");
+      }
+    }
   }
   const fs::path grid_dir =
       path.empty() ? fs::current_path() : fs::absolute(fs::path(path)).parent_path();
@@ -237,6 +280,7 @@ Grid parse_grid(const std::string& text, const std::string& path, bool load_base
                    [](const Leaf& a, const Leaf& b) { return a.where < b.where; });
   std::set<std::string> known;
   for (const auto& d : dem::scene_key_docs()) known.insert(d.key);
+  known.insert("engine"); // not a scene key: which engine steps the point
   for (const Leaf& l : leaves) {
     if (!known.count(l.key)) {
       std::string in_section;
@@ -264,6 +308,10 @@ Grid parse_grid(const std::string& text, const std::string& path, bool load_base
           throw InputError(label + ": [vary] \"" + l.key + "\" lists " + toml_of(e) +
                            " twice (values " + std::to_string(j + 1) + " and " +
                            std::to_string(i + 1) + ")");
+      if (l.key == "engine" &&
+          !(e.is_string() && (e.as_string()->get() == "chute" || e.as_string()->get() == "lammps")))
+        throw InputError(label + ": [vary] \"engine\" value " + std::to_string(i + 1) + " = " +
+                         toml_of(e) + "; allowed: \"chute\", \"lammps\"");
       axis.values.push_back(value_of(e));
     }
     g.axes.push_back(std::move(axis));
@@ -327,10 +375,17 @@ std::vector<Combination> combinations(const Grid& g) {
   return out;
 }
 
+std::string engine_of(const Grid& g, const Combination& c) {
+  for (std::size_t k = 0; k < g.axes.size(); ++k)
+    if (g.axes[k].key == "engine") return g.axes[k].values[c.choice[k]].text;
+  return g.engine;
+}
+
 std::vector<std::string> overrides_of(const Grid& g, const Combination& c) {
   std::vector<std::string> sets;
   for (std::size_t k = 0; k < g.axes.size(); ++k)
-    sets.push_back(g.axes[k].key + "=" + g.axes[k].values[c.choice[k]].toml);
+    if (g.axes[k].key != "engine")
+      sets.push_back(g.axes[k].key + "=" + g.axes[k].values[c.choice[k]].toml);
   return sets;
 }
 
@@ -369,11 +424,27 @@ std::vector<ExpandedRun> expand(const Grid& g) {
           moved = true;
         }
       if (moved) s = dem::parse_scene(g.base_text, g.base_origin, sets);
+      if (engine_of(g, c) == "lammps") {
+        // What LAMMPS cannot run is refused now, not when the point's turn comes.
+        if (!g.stiffen_ladder.empty())
+          throw InputError("[stiffen] goes on from chute's contact springs, which a LAMMPS "
+                           "point has not; allowed with engine \"lammps\": no [stiffen]");
+        for (const auto& d : dem::lammps_differences(s))
+          if (!d.acceptable || std::find(g.lammps_accept.begin(), g.lammps_accept.end(), d.name) ==
+                                   g.lammps_accept.end())
+            throw InputError("engine \"lammps\": " + d.key + ": " + d.message +
+                             (d.acceptable
+                                  ? " (accept it with [lammps] accept = [\"" + d.name + "\"])"
+                                  : std::string()));
+      }
       std::ostringstream os;
       os << "# chute sweep \"" << g.name << "\": run " << c.id << " (" << c.index + 1 << " of "
          << combos.size() << ") of grid " << grid_file << ", base " << g.base_origin << "\n";
       for (std::size_t k = 0; k < g.axes.size(); ++k)
         os << "#   " << g.axes[k].key << " = " << g.axes[k].values[c.choice[k]].toml << "\n";
+      if (engine_of(g, c) == "lammps")
+        os << "#   engine = \"lammps\" (chute dem run-lammps, " << g.lammps_ranks << " rank"
+           << (g.lammps_ranks > 1 ? "s" : "") << ")\n";
       os << "# Written by chute sweep: edit the grid, not this file.\n\n" << s.toml_text;
       out.push_back({c, std::move(s), os.str()});
     } catch (const InputError& e) {

@@ -729,6 +729,22 @@ Job Scheduler::make_job(std::size_t i) {
                    "contact.stiffness=" + detail::number(decisions_[i].stiffness),
                    "--set",
                    "initial.run_file=" + q.str().substr(q.str().find('=') + 1)};
+  } else if (engine_of(grid_, runs_[i].combination) == "lammps") {
+    // Export, LAMMPS, import in one child; an interrupted one left no run file and starts
+    // again (a LAMMPS run has no checkpoint to resume).
+    j.spec.args = {"dem",
+                   "run-lammps",
+                   scene,
+                   "-o",
+                   h5,
+                   "--ranks",
+                   std::to_string(grid_.lammps_ranks),
+                   "--lmp",
+                   grid_.lammps_lmp,
+                   "--mpirun",
+                   grid_.lammps_mpirun};
+    for (const auto& a : grid_.lammps_accept)
+      j.spec.args.insert(j.spec.args.end(), {"--accept", a});
   } else {
     j.spec.args = {"dem", "run", scene, "-o", h5};
   }

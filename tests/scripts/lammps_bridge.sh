@@ -3,7 +3,8 @@
 # chute (L = W = 10, H = 2, 382 grains, theta = 30 deg, 0.6 time units) exported, run by LAMMPS on
 # 1 and 2 ranks, imported; V_L(t), the wall forces and the fields must agree with chute's run
 # within TOL (0.5 %) while the runs are still deterministic, the imported runs must pass through
-# dem info, calibrate, compare and sweep index, and bad input must be refused clearly.
+# dem info, calibrate, compare and sweep index, a sweep may name LAMMPS as a point's engine
+# (chute dem run-lammps, 2 ranks), and bad input must be refused clearly.
 # Deterministic: this packing starts loose (a falling granular gas) and the two codes' roundoff
 # differences grow ~e^(25 t): the contact stress, the most sensitive, differs by 6e-4 up to
 # t = 0.6 (LAMMPS's pair/local re-evaluates the dashpot at the end of the step), 1.3e-3 at 0.8
@@ -108,4 +109,32 @@ mkdir "$W/cut"
 cp "$W/np1"/{export.toml,scene.toml,in.chute.lmp,lammps.info,pairs.dump} "$W/cut/"
 head -n 1000 "$W/np1/grains.dump" >"$W/cut/grains.dump"
 expect_refusal 2 "line 1000" "$CHUTE" dem import-lammps "$W/cut" -o "$W/cut.h5"
+# --- a sweep whose points name their engine: chute and LAMMPS (2 ranks, chute dem run-lammps) ---
+cat >"$W/grid.toml" <<'EOF'
+name = "engines"
+[base.geometry]
+length = 10.0
+width = 10.0
+holdup = 2.0
+angle_deg = 30.0
+[base.contact]
+limit_damping = false
+[base.run]
+duration = 0.3
+checkpoint_interval = 0.0
+[base.output]
+series_interval = 0.1
+sample_interval = 0.05
+[lammps]
+ranks = 2
+[vary]
+engine = ["chute", "lammps"]
+EOF
+"$CHUTE" sweep run "$W/grid.toml" --out "$W/sweep" --threads 1 >"$W/sweep.txt" 2>&1 ||
+  { cat "$W/sweep.txt"; fail "the sweep with a LAMMPS point failed"; }
+grep -q "lmp -in in.chute.lmp" "$W/sweep/runs/r0001_engine-lammps.log" || fail "the LAMMPS point did not run LAMMPS"
+"$PY" "$HERE/lammps_agree.py" "$W/sweep/runs/r0000_engine-chute.h5" "$W/sweep/runs/r0001_engine-lammps.h5" \
+  "$TOL" --label "sweep point" >"$W/sweep_agree.txt" || { cat "$W/sweep_agree.txt"; fail "the sweep's two engines disagree"; }
+grep -q "engine" "$W/sweep/index.csv" || fail "the index has no engine column"
+expect_refusal 2 "not found on PATH" "$CHUTE" dem run-lammps "${SETS[@]}" --lmp no-such-lmp -o "$W/x.h5"
 echo "lammps bridge: ok"

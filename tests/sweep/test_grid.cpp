@@ -224,3 +224,49 @@ TEST_CASE("grid: the campaign grids in scenes/campaign are valid", "[sweep][grid
   }
   CHECK(n >= 1);
 }
+
+TEST_CASE("grid: engine, [lammps] and an engine axis", "[sweep][grid][lammps]") {
+  // The embedded default has contact.limit_damping = true and "fields": the first is a
+  // difference LAMMPS cannot express, refused unless accepted by name.
+  const std::string vary = "\n[vary]\n\"geometry.holdup\" = [2, 3]\n";
+  CHECK_THAT(message_of("engine = \"lammps\"\n" + kBase + vary),
+             Contains("contact.limit_damping") && Contains("accept = [\"wall_limit_damping\"]"));
+  const std::string damped =
+      "engine = \"lammps\"\n" + kBase + "[base.contact]\nlimit_damping = false\n";
+  const sweep::Grid g = sweep::parse_grid(damped + "[lammps]\nranks = 4\n" + vary, "g.toml");
+  CHECK(g.engine == "lammps");
+  CHECK(g.lammps_ranks == 4);
+  const auto runs = sweep::expand(g);
+  REQUIRE(runs.size() == 2);
+  CHECK(sweep::engine_of(g, runs[0].combination) == "lammps");
+  CHECK_THAT(runs[0].scene_file_text, Contains("engine = \"lammps\""));
+  // Accepted by name, the default's wall damping difference passes.
+  CHECK_NOTHROW(sweep::expand(sweep::parse_grid(
+      "engine = \"lammps\"\n" + kBase + "[lammps]\naccept = [\"wall_limit_damping\"]\n" + vary,
+      "g.toml")));
+  // Per point: an "engine" axis, not a scene key, and not passed to the scene.
+  const sweep::Grid mixed = sweep::parse_grid(
+      kBase + "[base.contact]\nlimit_damping = false\n[vary]\nengine = [\"chute\", \"lammps\"]\n",
+      "g.toml");
+  const auto combos = sweep::combinations(mixed);
+  REQUIRE(combos.size() == 2);
+  CHECK(combos[1].id == "r0001_engine-lammps");
+  CHECK(sweep::engine_of(mixed, combos[0]) == "chute");
+  CHECK(sweep::engine_of(mixed, combos[1]) == "lammps");
+  CHECK(sweep::overrides_of(mixed, combos[1]).empty());
+  CHECK(sweep::expand(mixed).size() == 2);
+  // Bad values name the key and what is allowed.
+  CHECK_THAT(message_of("engine = \"gromacs\"\n" + kBase + vary),
+             Contains("engine") && Contains("\"chute\", \"lammps\""));
+  CHECK_THAT(message_of(damped + "[lammps]\nranks = 0\n" + vary),
+             Contains("[lammps] ranks = 0") && Contains("[1, 100000]"));
+  CHECK_THAT(message_of(damped + "[lammps]\nnodes = 2\n" + vary),
+             Contains("unknown key 'nodes' in [lammps]"));
+  CHECK_THAT(message_of(kBase + "[vary]\nengine = [\"chute\", \"fortran\"]\n"),
+             Contains("[vary] \"engine\" value 2"));
+  CHECK_THAT(message_of(damped + "[stiffen]\nladder = [1e5]\n" + vary),
+             Contains("[stiffen]") && Contains("LAMMPS"));
+  std::string until = damped;
+  until.replace(until.find("threads = 1"), 11, "threads = 1\nmode = \"until_steady\"");
+  CHECK_THAT(message_of(until + vary), Contains("run.mode"));
+}

@@ -17,6 +17,7 @@ struct Command {
   std::string out;               ///< stdout goes to this file (stdin is /dev/null)
   std::string err;               ///< stderr goes to this file; empty: with stdout
   bool append = false;           ///< append to out and err instead of truncating them
+  std::string dir{};             ///< working directory of the child; empty: this one's
   /// Start the child with the default disposition of every signal and an empty mask, whatever
   /// this process has installed or ignores.
   bool default_signals = false;

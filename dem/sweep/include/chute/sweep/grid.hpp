@@ -41,6 +41,13 @@ struct Grid {
   /// goes on from its tripped state at the next value above its own k_n (initial.run_file);
   /// empty: a tripped run fails.
   std::vector<double> stiffen_ladder;
+  /// engine = "chute" | "lammps": who steps every point (a [vary] "engine" axis chooses per
+  /// point instead). LAMMPS points run `chute dem run-lammps` with the [lammps] settings.
+  std::string engine = "chute";
+  int lammps_ranks = 1;                   ///< [lammps] ranks: mpirun -np K lmp
+  std::string lammps_lmp = "lmp";         ///< [lammps] lmp
+  std::string lammps_mpirun = "mpirun";   ///< [lammps] mpirun
+  std::vector<std::string> lammps_accept; ///< [lammps] accept: export-lammps --accept names
 
   std::size_t size() const noexcept; ///< number of combinations (1 when nothing is varied)
 };
@@ -60,7 +67,10 @@ Grid load_grid_file(const std::string& path, bool load_base = true);
 /// Every combination, deterministic order: axes in file order, the last axis varying fastest.
 std::vector<Combination> combinations(const Grid& grid);
 
-/// The `key=value` overrides of one combination (applied to the base scene).
+/// The engine of one combination: its "engine" axis value, else the grid's engine.
+std::string engine_of(const Grid& grid, const Combination& c);
+
+/// The `key=value` overrides of one combination (applied to the base scene; not the engine).
 std::vector<std::string> overrides_of(const Grid& grid, const Combination& c);
 
 /// A combination expanded to a full, validated scene.
