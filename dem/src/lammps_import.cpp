@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -373,6 +374,12 @@ RunOutcome import_lammps(const std::string& dir_name, const std::string& output,
     const std::string loop = after(log_text, "Loop time of ");
     if (!loop.empty()) wall = std::atof(loop.c_str());
   }
+  // Another LAMMPS may run the input the same or not: said, and recorded, not refused.
+  const bool other_version = version != kLammpsTarget;
+  if (other_version && !o.quiet)
+    std::cerr << "chute dem import-lammps: warning: " << dir.string() << " was run by LAMMPS "
+              << version << "; the input was written and checked for LAMMPS " << kLammpsTarget
+              << "\n";
   std::string accepted;
   if (auto a = m.at_path("export.accepted_differences").as_array())
     for (const auto& e : *a)
@@ -382,6 +389,7 @@ RunOutcome import_lammps(const std::string& dir_name, const std::string& output,
       {"engine", "LAMMPS"},
       {"engine_version", version},
       {"engine_ranks", ranks},
+      {"engine_version_exported_for", kLammpsTarget},
       {"engine_input", read_all(dir / lammps::kInput, "LAMMPS input")},
       {"engine_folder", fs::absolute(dir).lexically_normal().string()},
       {"exported_by", m.at_path("export.chute_version").value_or<std::string>("?") + " (" +
