@@ -13,6 +13,11 @@
 
 namespace chute::dem::driver {
 
+namespace {
+/// Snapshots held before they are written out (each commit rewrites the file).
+constexpr std::size_t kReplaySnapshotsHeld = 16;
+} // namespace
+
 std::uint64_t Driver::next_scheduled(std::uint64_t after) const {
   std::uint64_t next = std::max<std::uint64_t>(ds_.end_step, after + 1);
   next = std::min(next, (after / n_series_ + 1) * n_series_);
@@ -78,6 +83,8 @@ RunOutcome Driver::replay() {
     }
     if ((n_snap_ && k % n_snap_ == 0) || k == ds_.end_step) pending_.push_back(snapshot());
     if (k == ds_.end_step) break;
+    // Snapshots go to the file as they come (memory: a few frames, whatever the run's length).
+    if (pending_.size() >= kReplaySnapshotsHeld) commit("running", false);
   }
   if (last != ds_.end_step)
     throw InputError(src.engine() + ": the recorded run ends at step " + std::to_string(last) +

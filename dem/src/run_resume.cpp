@@ -96,6 +96,17 @@ void Driver::setup_resume() {
   std::remove((path_ + ".tmp").c_str()); // a commit killed half-way
   h5::Quiet quiet;
   h5::Handle f = h5::open_file(path_, false);
+  {
+    // Another engine's run (an import cut short) has none of its contact springs here.
+    std::string engine = "chute";
+    if (h5::exists(f.id(), "provenance")) {
+      h5::Handle pg = h5::open_group(f.id(), "provenance");
+      h5::read_attr(pg.id(), "engine", engine);
+    }
+    if (engine != "chute")
+      throw InputError("'" + path_ + "' was stepped by " + engine +
+                       " and imported; chute cannot go on from it (import it again)");
+  }
   h5::Handle sg = h5::open_group(f.id(), "scene");
   std::string origin = "<run file>";
   h5::read_attr(sg.id(), "origin", origin);

@@ -34,6 +34,7 @@ expect_refusal() {
 SETS=(--set geometry.length=10 --set geometry.width=10 --set geometry.holdup=2
       --set geometry.angle_deg=30 --set contact.limit_damping=false --set run.duration=0.6
       --set output.series_interval=0.1 --set output.sample_interval=0.05
+      --set output.snapshot_interval=0.2
       --set run.checkpoint_interval=0 --set run.checkpoint_wall_seconds=0)
 
 # --- what LAMMPS cannot run is refused, naming the key and the difference ---
@@ -71,6 +72,19 @@ done
 # --- agreement with chute's run ---
 "$PY" "$HERE/lammps_agree.py" "$W/chute.h5" "$W/np1.h5" "$TOL" --label "LAMMPS 1 rank"
 "$PY" "$HERE/lammps_agree.py" "$W/chute.h5" "$W/np2.h5" "$TOL" --label "LAMMPS 2 ranks"
+# The snapshots: the same steps, the same grains (ids and positions; L = 10)
+"$PY" - "$W/chute.h5" "$W/np2.h5" <<'PYEOF'
+import sys, h5py, numpy as np
+a, b = (h5py.File(p, "r")["particles/all"] for p in sys.argv[1:3])
+assert np.array_equal(a["position/step"][:], b["position/step"][:]), "snapshot steps differ"
+assert np.array_equal(a["id/value"][:], b["id/value"][:]), "grain ids differ"
+# unwrapped along the periodic x (chute wraps at list rebuilds, LAMMPS at re-neighbouring)
+unwrap = lambda g: g["position/value"][:][..., 0] + 10.0 * g["image/value"][:][..., 0]
+d = max(np.max(np.abs(unwrap(a) - unwrap(b))),
+        np.max(np.abs(a["position/value"][:][..., 1:] - b["position/value"][:][..., 1:])))
+assert d < 1e-6, f"snapshot positions differ by {d}"
+print(f"snapshots: {len(a['position/step'])} at the same steps, positions within {d:.1e}")
+PYEOF
 # The negative control: the same export with k_n 1 % stiffer in LAMMPS must not pass.
 cp -r "$W/export" "$W/stiffer"
 sed -i 's|hooke/history 200000 |hooke/history 202000 |' "$W/stiffer/in.chute.lmp"
