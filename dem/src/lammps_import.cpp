@@ -3,7 +3,9 @@
 // grains and thousands of frames never sits in memory), each problem an InputError naming the
 // file and the line.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
