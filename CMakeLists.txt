@@ -66,15 +66,20 @@ add_executable(chute dem/apps/chute.cpp ${CHUTE_CLI_SOURCES})
 target_link_libraries(chute PRIVATE chute_cli chute_dem chute_process chute_sweep chute_calibration
                                     chute_continuum)
 
-# `chute demo`: its grid and base scene (scenes/demo/) compiled in, as scenes/default.toml is
-# (dem/CMakeLists.txt), and the source tree, where it finds the notebooks (CHUTE_NOTEBOOKS overrides).
+# `chute demo`: its scenes (scenes/demo/, and one of scenes/campaign/) compiled in, as
+# scenes/default.toml is (dem/CMakeLists.txt), and the source tree, where it finds the notebooks
+# (CHUTE_NOTEBOOKS overrides) and names the dataset in its messages.
 foreach(_demo grid base)
   file(READ ${CMAKE_SOURCE_DIR}/scenes/demo/demo_${_demo}.toml CHUTE_DEMO_${_demo})
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
                ${CMAKE_SOURCE_DIR}/scenes/demo/demo_${_demo}.toml)
 endforeach()
+# The dataset demo's short DEM run: a scene of the campaign's H = 6 grid.
+file(READ ${CMAKE_SOURCE_DIR}/scenes/campaign/H6.toml CHUTE_DEMO_short_run_grid)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_SOURCE_DIR}/scenes/campaign/H6.toml)
 file(WRITE ${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp.in
-     "#pragma once\nnamespace chute::cli {\ninline constexpr const char* kDemoGridText = R\"chute_demo(@CHUTE_DEMO_grid@)chute_demo\";\ninline constexpr const char* kDemoBaseSceneText = R\"chute_demo(@CHUTE_DEMO_base@)chute_demo\";\n}\n")
+     "#pragma once\nnamespace chute::cli {\ninline constexpr const char* kDemoGridText = R\"chute_demo(@CHUTE_DEMO_grid@)chute_demo\";\ninline constexpr const char* kDemoBaseSceneText = R\"chute_demo(@CHUTE_DEMO_base@)chute_demo\";\ninline constexpr const char* kShortRunGridText = R\"chute_demo(@CHUTE_DEMO_short_run_grid@)chute_demo\";\n}\n")
 configure_file(${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp.in
                ${CMAKE_BINARY_DIR}/generated/demo_scene_text.hpp @ONLY)
 target_compile_definitions(chute PRIVATE CHUTE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -16,9 +16,9 @@ RUN_FILES="$work/runs" OUT_DIR="$work" \
   /usr/bin/python3 -m nbconvert --to notebook --execute "$src/notebooks/model_vs_dem.ipynb" \
   --output-dir "$work" --output model_vs_dem.executed.ipynb \
   --ExecutePreprocessor.timeout=300
-for f in VL_theta.png profiles.png; do
+for f in VL_theta.png VL_scaled.png profiles.png; do
   test -s "$work/$f" || { echo "missing $f"; exit 1; }
 done
 grep -q "DEM points plotted: 9" "$work/model_vs_dem.executed.ipynb" || {
   echo "the notebook did not plot the 9 synthetic DEM points"; exit 1; }
-echo "notebook ok: $work/VL_theta.png $work/profiles.png"
+echo "notebook ok: $work/VL_theta.png $work/VL_scaled.png $work/profiles.png"
