@@ -26,6 +26,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -113,9 +114,9 @@ std::vector<fs::path> h5_files(const fs::path& dir) {
   return out;
 }
 
-/// Every steady run of DIR/campaign/ and DIR/, one per point (H, theta, W): the campaign's
-/// before the first dataset's (its H = 6, 20 deg pilot), and in a folder the first by name (a
-/// campaign's `_repeatN` reruns of a point are left out, as in the figures and docs/validation).
+/// Every steady run of DIR/campaign/ and DIR/, one per point (H, theta, W): the campaign's map
+/// runs (H<h>_theta<a>.h5; its checks, seeds and `_repeatN` reruns are left out) before the
+/// first dataset's (its H = 6, 20 deg pilot), and in a folder the first by name.
 Dataset find_dataset(const fs::path& dir) {
   Dataset d;
   d.dir = dir;
@@ -134,7 +135,17 @@ Dataset find_dataset(const fs::path& dir) {
            (a.width == b.width || (std::isnan(a.width) && std::isnan(b.width)));
   };
   std::vector<runfile::RunSummary> all;
-  std::vector<fs::path> paths = h5_files(dir / "campaign");
+  std::vector<fs::path> paths;
+  // The campaign's map points are H<h>_theta<a>.h5; its checks (cost, softening,
+  // continuation), other seeds and reruns are not points of the map at its setting.
+  static const std::regex map_point(R"(H[0-9.]+_theta[0-9.]+)");
+  for (const auto& p : h5_files(dir / "campaign")) {
+    if (std::regex_match(p.stem().string(), map_point))
+      paths.push_back(p);
+    else
+      d.left_out.push_back(fs::relative(p, dir).string() +
+                           " (a check, another seed or a rerun: not a point of the map)");
+  }
   for (const auto& p : h5_files(dir)) paths.push_back(p);
   for (const auto& p : paths) {
     runfile::RunSummary s = runfile::read_run_summary(p);
@@ -267,7 +278,9 @@ public:
     const auto now = Clock::now();
     if (every > 0 && std::chrono::duration<double>(now - last_note_).count() < every) return;
     last_note_ = now;
-    std::cout << "  [short DEM run] " << progress() << "\n" << std::flush;
+    const std::string line = progress();
+    noted_ = noted_ || line.rfind("t = ", 0) == 0;
+    std::cout << "  [short DEM run] " << line << "\n" << std::flush;
   }
 
   /// Waits for the run's end; on a terminal the progress line is rewritten in place.
@@ -279,9 +292,11 @@ public:
         finished(*rc);
         break;
       }
-      if (tty)
-        std::printf("\r  [short DEM run] %-100s", progress().c_str());
-      else
+      if (tty) {
+        const std::string line = progress();
+        std::printf("\r  [short DEM run] %-100s", line.c_str());
+        noted_ = noted_ || line.rfind("t = ", 0) == 0;
+      } else
         note(10);
       std::fflush(stdout);
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -298,12 +313,16 @@ private:
   void finished(int rc) {
     rc_ = rc;
     wall_s_ = std::chrono::duration<double>(Clock::now() - t0_).count();
+    // A run that ended before a note showed its progress still shows where it got.
+    if (!noted_) std::cout << "  [short DEM run] " << progress() << "\n" << std::flush;
+    noted_ = true;
   }
   fs::path dir_, scene_;
   double duration_, wall_s_ = 0;
   pid_t pid_ = -1;
   std::optional<int> rc_;
   Clock::time_point t0_{}, last_note_{};
+  bool noted_ = false; // a progress line ("t = ...") has been shown
 };
 
 /// V_L(t) of the short run next to the committed run's at the same times.

@@ -34,7 +34,9 @@ import csv, json, math, pathlib, re, sys
 data, out, log = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2]), sys.argv[3]
 # The dataset as the demo defines it, from the committed indexes (not from the demo's code): one
 # steady run a point (H, theta, W), the campaign's first, then the first dataset's; by file name.
-camp = sorted(csv.DictReader(open(data / "campaign" / "index.csv", newline="")),
+# The campaign's map points only (H<h>_theta<a>.h5: not its checks, other seeds or reruns).
+camp = sorted((r for r in csv.DictReader(open(data / "campaign" / "index.csv", newline=""))
+               if re.fullmatch(r"H[0-9.]+_theta[0-9.]+", pathlib.Path(r["file"]).stem)),
               key=lambda r: r["file"])
 top = sorted((r for r in csv.DictReader(open(data / "index.csv", newline=""))
               if "/" not in r["file"]), key=lambda r: r["file"])
