@@ -52,12 +52,14 @@ def read(path):
             "steady_since": float(s.get("steady_since", math.nan)),
             "dt": float(f["parameters"].attrs["dt"]),
             "wall_s": float(f["provenance"].attrs.get("wall_seconds", math.nan)),
-            "source_angle_deg": math.nan, "source": "",
+            "source_angle_deg": math.nan, "source": "", "source_path": "",
+            "exported_from": text(f["provenance"].attrs.get("exported_from", "")),
         }
         if "initial" in f:
             ia = f["initial"].attrs
             r["source_angle_deg"] = float(ia.get("angle_deg", math.nan))
-            r["source"] = os.path.basename(text(ia.get("run_file", "")))
+            r["source_path"] = text(ia.get("run_file", ""))
+            r["source"] = os.path.basename(r["source_path"])
         for q in QUANTITIES:
             r[q] = float(s[q]) if q in s else math.nan
             r[q + "_se"] = float(s[q + "_stderr"]) if q + "_stderr" in s else math.nan
@@ -109,13 +111,18 @@ def main():
 
     # Softening: the paper's stiffness against the campaign setting at the same point.
     lines += ["## Softening: k_n = 2·10⁵ at 50 steps per collision against the campaign setting", "",
-              "| θ | campaign run (k_n, steps) | V_L campaign | V_L 2·10⁵/50 | ΔV_L | Δμ_b | Δμ_w | Δλ | verdict |",
+              "| θ | campaign run (regime; k_n, steps) | V_L campaign | V_L 2·10⁵/50 | ΔV_L | Δμ_b | Δμ_w | Δλ | verdict |",
               "|---|---|---|---|---|---|---|---|---|"]
     soft = by(r"H6_soft_theta[\d.]+_r\d+\.h5") + [r for r in by(r"H6_cost_theta27_r\d+\.h5")
                                                    if r["kn"] == 2e5 and r["spc"] == 50]
     done = set()
+    # The reference is the campaign run a check started from (its steady state, /initial), so a
+    # point with more than one steady branch is compared on its branch; else the map's run.
+    # Paths differ by the link to the state directory: matched on <grid>.sweep/runs/<run>.h5.
+    tail = lambda p: "/".join(p.split("/")[-3:]) if p else ""
+    by_export = {tail(r["exported_from"]): r for r in runs if r["exported_from"]}
     for s in sorted(soft, key=lambda r: r["angle_deg"]):
-        ref = main_run.get((s["holdup"], s["angle_deg"]))
+        ref = by_export.get(tail(s["source_path"])) or main_run.get((s["holdup"], s["angle_deg"]))
         done.add(s["angle_deg"])
         if not s["steady"]:
             lines.append(f"| {s['angle_deg']:g}° | - | - | - | - | - | - | - | `{s['name']}` not steady ({s['state']}) |")
@@ -124,7 +131,7 @@ def main():
             lines.append(f"| {s['angle_deg']:g}° | not in the dataset | - | {pm(s, 'V_L', 2)} | - | - | - | - | no campaign run |")
             continue
         c = compare(ref, s)
-        lines.append(f"| {s['angle_deg']:g}° | {ref['kn']:.0e}, {ref['spc']:g} | {pm(ref, 'V_L', 2)} | "
+        lines.append(f"| {s['angle_deg']:g}° | `{ref['name']}` ({ref['regime']}; {ref['kn']:.0e}, {ref['spc']:g}) | {pm(ref, 'V_L', 2)} | "
                      f"{pm(s, 'V_L', 2)} | {100*c['dV_L']:+.1f} % | {zcells(c)} | "
                      f"{'agree' if c['agree'] else '**differ**'} |")
     for th in (20, 27, 40):
