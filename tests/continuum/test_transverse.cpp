@@ -18,16 +18,11 @@ bool all_finite(const std::vector<double>& v) {
     if (!std::isfinite(x)) return false;
   return !v.empty();
 }
-} // namespace
 
-TEST_CASE("transverse analytic band Jacobian matches finite differences",
-          "[continuum][transverse]") {
-  Calibration c = paper_calibration();
-  c.rheology.shear_rate_reg = 0.05; // resolve the regularised region with the FD step
-  const TransverseModel m(c, {6.0, rad(27.0), 20.0}, 10, 1e-3);
+// The analytic band Jacobian at u against central differences of the right-hand side, and
+// nothing outside the tridiagonal.
+void check_band_jacobian(const TransverseModel& m, const std::vector<double>& u) {
   const int n = m.nodes();
-  std::vector<double> u(n);
-  for (int i = 0; i < n; ++i) u[i] = 3.0 + std::sin(0.7 * i) + 0.02 * i; // shear of both signs
   std::vector<double> lo(n), di(n), up(n), fp(n), fm(n);
   m.jacobian(u.data(), lo.data(), di.data(), up.data());
   for (int j = 0; j < n; ++j) {
@@ -46,6 +41,18 @@ TEST_CASE("transverse analytic band Jacobian matches finite differences",
     for (int i = 0; i < n; ++i) // banded: nothing outside the tridiagonal
       if (std::abs(i - j) > 1) CHECK(std::abs(fp[i] - fm[i]) == 0.0);
   }
+}
+} // namespace
+
+TEST_CASE("transverse analytic band Jacobian matches finite differences",
+          "[continuum][transverse]") {
+  Calibration c = paper_calibration();
+  c.rheology.shear_rate_reg = 0.05; // resolve the regularised region with the FD step
+  const TransverseModel m(c, {6.0, rad(27.0), 20.0}, 10, 1e-3);
+  const int n = m.nodes();
+  std::vector<double> u(n);
+  for (int i = 0; i < n; ++i) u[i] = 3.0 + std::sin(0.7 * i) + 0.02 * i; // shear of both signs
+  check_band_jacobian(m, u);
 }
 
 namespace {
@@ -66,22 +73,7 @@ TEST_CASE("transverse analytic band Jacobian matches finite differences: viscous
   const int n = m.nodes();
   std::vector<double> u(n);
   for (int i = 0; i < n; ++i) u[i] = 0.5 * std::sin(0.9 * i) + 0.03 * i; // u of both signs
-  std::vector<double> lo(n), di(n), up(n), fp(n), fm(n);
-  m.jacobian(u.data(), lo.data(), di.data(), up.data());
-  for (int j = 0; j < n; ++j) {
-    const double h = 1e-6;
-    auto up_ = u, um_ = u;
-    up_[j] += h;
-    um_[j] -= h;
-    m.rhs(0.0, up_.data(), fp.data());
-    m.rhs(0.0, um_.data(), fm.data());
-    for (int i = std::max(0, j - 1); i <= std::min(n - 1, j + 1); ++i) {
-      const double fd = (fp[i] - fm[i]) / (2 * h);
-      const double an = i == j ? di[i] : (j < i ? lo[i] : up[i]);
-      INFO("i " << i << " j " << j);
-      CHECK_THAT(an, WithinAbs(fd, 1e-6 * (1.0 + std::abs(fd))));
-    }
-  }
+  check_band_jacobian(m, u);
 }
 
 TEST_CASE("transverse manufactured solution converges at second order", "[continuum][transverse]") {
