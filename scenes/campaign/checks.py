@@ -204,7 +204,8 @@ def main():
         for r in sorted(cost, key=lambda r: (r["kn"], r["spc"])):
             errs = [f"{100*(r[q]-ref[q])/ref[q]:+.2f} %" if r["steady"] else "-" for q in QUANTITIES]
             lines.append(f"| {r['kn']:.0e} | {r['spc']:g} | {r['dt']:.2e} | {'yes' if r['steady'] else r['state']} | "
-                         f"{r['wall_s']/60:.1f} | {r['wall_s']/r['duration']:.2f} | {pm(r, 'V_L', 2)} | "
+                         f"{r['wall_s']/60:.1f} | {r['wall_s']/r['duration']:.2f} | "
+                         f"{pm(r, 'V_L', 2) if r['steady'] else '%.2f at t = %.1f' % (r['V_L'], r['duration'])} | "
                          + " | ".join(errs) + " |")
         import matplotlib
         matplotlib.use("Agg")

@@ -19,6 +19,7 @@ verbatim), and adds what that report does not hold:
 """
 import argparse
 import glob
+import re
 import json
 import math
 import os
@@ -63,7 +64,9 @@ def main():
     a = ap.parse_args()
     runs = a.runs or (sorted(glob.glob("data/dem/H4_theta*.h5")) +
                       sorted(glob.glob("data/dem/campaign/H*_theta*.h5")))
-    runs = [p for p in runs if "_seed" not in p and "_repeat" not in p]
+    # The map's points only: H<h>_theta<a>.h5 (not the check grids H6_cost_..., H6_soft_...,
+    # H6_cont_..., whose runs repeat one point with other settings; not seeds or repeats).
+    runs = [p for p in runs if re.fullmatch(r"H[\d.]+_theta[\d.]+\.h5", os.path.basename(p))]
     if not runs:
         sys.exit("report.py: no run files (run from the repository root or name them)")
     os.makedirs(a.out, exist_ok=True)

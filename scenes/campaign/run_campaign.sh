@@ -24,8 +24,9 @@
 # workers; 2 cores in all). A grid whose initial.run_file sources are not steady yet is passed
 # over (the next start takes it).
 #   1. H6, the paper's main holdup
-#   2. from H6's steady states: what accuracy costs at 27 deg | the softening checks at 20 and
-#      40 deg, the continuations to 27 and 40 deg
+#   2. from H6's steady states: what accuracy costs at 27 deg, then H12 at 20, 30, 40 deg (the
+#      cost grid is short, so its core goes on to the holdup spread alpha needs) | the
+#      softening checks at 20 and 40 deg, the continuations to 27 and 40 deg
 #   3. H4 | H12 (20, 30, 40 deg first)
 #   4. H6_seeds (two more seeds at 20, 27, 40 deg)
 #   5. H8 | H10
@@ -49,7 +50,7 @@ chute="$state/current/bin/chute"
 # stage 3, so it does not hold stage 2 back; the rest of H6 (already in data/ from a machine
 # whose state was lost) comes last, as repeats.
 stages=("H6=r0007+r0008+r0009+r0010+r0011+r0000+r0002:2"
-        "H6_cost_theta27:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
+        "H6_cost_theta27:1,H12=r0000+r0001+r0002:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
         "H4:1 | H6=r0012:1,H12:1"
         "H6_seeds:2"
         "H8:1 | H10:1"
@@ -174,12 +175,16 @@ def text(v):
     return v.decode() if isinstance(v, bytes) else str(v)
 src, out = sys.argv[1], sys.argv[2]
 f = h5py.File(src, "r")
-if text(f["summary"].attrs["state"]) not in ("steady", "finished"):
-    sys.exit(0)
 grid = os.path.basename(os.path.dirname(os.path.dirname(src)))[: -len(".sweep")]
+map_grid = re.fullmatch(r"H\d+|H\d+_seeds", grid)
+# A map run that trips goes on stiffer (its final file is exported); a check grid has no
+# ladder, so its trip is the result and is exported as such.
+state = text(f["summary"].attrs["state"])
+if state not in ("steady", "finished") and (map_grid or state != "tripped"):
+    sys.exit(0)
 sc = f["scene"].attrs
 seed = int(sc["seed"])
-if re.fullmatch(r"H\d+|H\d+_seeds", grid):
+if map_grid:
     name = "H%g_theta%g%s" % (sc["holdup"], sc["angle_deg"], "" if seed == 1 else "_seed%d" % seed)
 else:
     name = "%s_%s" % (grid, os.path.basename(src).split("_")[0])
@@ -191,13 +196,18 @@ while os.path.exists(os.path.join(out, name + ".h5")):
             break
     k += 1
     name = "%s_repeat%d" % (base, k)
-print(name)
+print(name, "fields" if "fields" in f else "none")
 PY
 )
     [[ -n $name ]] || continue
+    read -r name has_fields <<<"$name"
     if [[ ! -f $out/$name.h5 || $f -nt $out/$name.h5 ]]; then
-      "$chute" dem export "$f" -o "$out/$name.h5" --overwrite --float32-fields \
-        --fields "$export_fields" >/dev/null
+      if [[ $has_fields == fields ]]; then
+        "$chute" dem export "$f" -o "$out/$name.h5" --overwrite --float32-fields \
+          --fields "$export_fields" >/dev/null
+      else   # a tripped check run: its series and summary, no fields
+        "$chute" dem export "$f" -o "$out/$name.h5" --overwrite >/dev/null
+      fi
       echo "run_campaign: exported $f -> data/dem/campaign/$name.h5"
     fi
   done

@@ -5,7 +5,7 @@
 # balance residual of known size in sigma (3 at H = 6, 22 deg, 0.5 elsewhere). The report must
 # bracket the transitions (rolls -> supported 22-26 deg, C -> AC 26-30 deg at H = 4, none at
 # H = 6), flag exactly the 3-sigma run, and find one friction law for base and walls (the
-# paper's closures use one).
+# paper's closures use one). A check grid's run next to them is left out.
 set -u
 chute=$(realpath "$1"); src=$(realpath "$2")
 py=/usr/bin/python3
@@ -33,6 +33,11 @@ for p in grid["points"]:
             g.attrs[k] = float(v)
         for k in ("V_L", "V_b", "V_w", "Fr_b", "Fr_w", "mu_b", "mu_w", "lambda"):
             g.attrs[k] = float(p[k]); g.attrs[k + "_stderr"] = 1e-3 * abs(float(p[k]))
+# A check grid's run (another setting of a map point) is not a map point: the report leaves it out.
+import shutil
+shutil.copy("runs/H6_theta26.h5", "runs/H6_cost_theta26_r0000.h5")
+with h5py.File("runs/H6_cost_theta26_r0000.h5", "a") as f:
+    f["summary"].attrs["balance_residual"] = 0.009
 print("runs:", sorted(os.listdir("runs")))
 PY
 $py "$src/scenes/campaign/report.py" "$chute" runs/*.h5 -o out > /dev/null || { echo "FAIL: report.py failed"; exit 1; }
@@ -51,6 +56,7 @@ check("22°–26°" in rows["6"] and "above 34°" in rows["6"], "H = 6: rolls ->
 check("below 18° (no U run)" in rows["6"], "no U run: the first transition is below the lowest angle")
 b = t.split("## The steady balance")[1]
 check("| H6_theta22.h5 | 6 | 22° |" in b and "(+3.0σ) | **no** |" in b, "the 3 sigma run is flagged")
+check("H6_cost_theta26_r0000" not in t, "a check grid's run is not a map point")
 check(b.count("**no**") == 1 and "Closes within 2σ on 8 of 9 steady runs." in b, "only that one")
 c = t.split("## One friction law")[1].split("\n## ")[0]
 all_row = [l for l in c.splitlines() if l.startswith("| all steady runs")][0]
