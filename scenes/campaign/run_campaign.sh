@@ -27,7 +27,7 @@
 #   2. from H6's steady states: what accuracy costs at 27 deg, then H12 at 20, 30, 40 deg (the
 #      cost grid is short, so its core goes on to the holdup spread alpha needs) | the
 #      softening checks at 20 and 40 deg, the continuations to 27 and 40 deg
-#   3. H4 | H12 (20, 30, 40 deg first)
+#   3. H4 | H6 at 50 deg and at 15 and 13 (the onset), then the rest of H12
 #   4. H6_seeds (two more seeds at 20, 27, 40 deg)
 #   5. H8 | H10
 # Environment: CHUTE_CAMPAIGN_STATE (default /var/lib/chute/campaign), NICE (default 10).
@@ -51,7 +51,7 @@ chute="$state/current/bin/chute"
 # whose state was lost) comes last, as repeats.
 stages=("H6=r0007+r0008+r0009+r0010+r0011+r0000+r0002:2"
         "H6_cost_theta27:1,H12=r0000+r0001+r0002:1 | H6_soft_theta20:1,H6_soft_theta40:1,H6_cont_theta27:1,H6_cont_theta40:1"
-        "H4:1 | H6=r0012:1,H12:1"
+        "H4:1 | H6=r0012+r0013+r0014:1,H12:1"
         "H6_seeds:2"
         "H8:1 | H10:1"
         "H6:2")
