@@ -74,6 +74,13 @@ void add_sums(Sums& a, const Sums& b, double s) {
   }
 }
 
+void round_to_float(Sums& s) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  for (auto& [k, v] : s)
+    for (double& x : v)
+      if (std::abs(x) <= kMax) x = static_cast<double>(static_cast<float>(x));
+}
+
 runfile::Scalar jackknife(const Sums& total, std::size_t samples, const std::vector<Block>& blocks,
                           const std::function<double(const Sums&, std::size_t)>& est) {
   runfile::Scalar out;

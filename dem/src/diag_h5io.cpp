@@ -46,6 +46,31 @@ void write(hid_t parent, const std::string& name, const std::vector<double>& v, 
     throw RunError("cannot write HDF5 dataset " + name);
 }
 
+void write_compact(hid_t parent, const std::string& name, const std::vector<double>& v,
+                   int deflate) {
+  std::vector<float> f(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    f[i] = static_cast<float>(v[i]);
+    if (!(static_cast<double>(f[i]) == v[i])) return write(parent, name, v); // NaN too
+  }
+  if (exists(parent, name)) H5Ldelete(parent, name.c_str(), H5P_DEFAULT);
+  const hsize_t dims[1] = {v.size()};
+  Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose);
+  Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (deflate > 0 && !v.empty() && H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0) {
+    const hsize_t chunk[1] = {std::min<hsize_t>(v.size(), 1 << 16)};
+    H5Pset_chunk(plist.get(), 1, chunk);
+    H5Pset_shuffle(plist.get());
+    H5Pset_deflate(plist.get(), static_cast<unsigned>(deflate));
+  }
+  Handle ds(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F32LE, space.get(), H5P_DEFAULT,
+                       plist.get(), H5P_DEFAULT),
+            H5Dclose);
+  if (!ds) throw RunError("cannot create HDF5 dataset " + name);
+  if (!f.empty() && H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()) < 0)
+    throw RunError("cannot write HDF5 dataset " + name);
+}
+
 std::vector<double> read(hid_t parent, const std::string& name) {
   // The run file's reader: type class, shape and size checked, errors name file and dataset.
   return ::chute::dem::h5::read<double>(parent, name);

@@ -8,6 +8,12 @@
 // full they are merged pairwise (8 blocks of twice the size), so 8-16 blocks always cover the
 // window, whatever its length. `series_` holds per-sample scalars (forces, touching grains,
 // V_L, S, holdup), block-averaged at the end.
+//
+// A block's sums are rounded to float32 when it completes (and again when two are merged), in
+// memory, so the checkpoint stores completed blocks as float32 without losing a bit and a
+// resumed run equals an uninterrupted one. Blocks only feed the jackknife, total - block, and
+// the totals stay float64: the rounding (2^-24 of a block, 1/8-1/16 of the total) moves an
+// error bar in its ~5th significant digit (docs/runs.md), the values not at all.
 #include "chute/dem/diagnostics/diagnostics.hpp"
 
 #include <algorithm>
@@ -34,6 +40,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kMaxBlocks = 16;
 constexpr long long kStateVersion = 1;
+/// Deflate level of the completed blocks in a checkpoint (bench/results/2026-12-22-file-size.md).
+constexpr int kBlockDeflate = 1;
 const char* const kK[6] = {"kxx", "kxy", "kxz", "kyy", "kyz", "kzz"};
 const char* const kS[9] = {"sxx", "sxy", "sxz", "syx", "syy", "syz", "szx", "szy", "szz"};
 const char* const kComp[9] = {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"};
@@ -109,6 +117,7 @@ struct Diagnostics::Impl {
           merged[b] = std::move(blocks[2 * b]);
           add_sums(merged[b].sums, blocks[2 * b + 1].sums);
           merged[b].samples += blocks[2 * b + 1].samples;
+          round_to_float(merged[b].sums);
         }
         blocks = std::move(merged);
         block_size *= 2;
@@ -161,6 +170,7 @@ struct Diagnostics::Impl {
       series["skewness"].push_back(grid.periodic_y ? kNaN : skewness(y, vy));
     }
     if (boundaries) add_boundary_sample(grid, p, tally, series, {&total, &blk.sums});
+    if (blk.samples == block_size) round_to_float(blk.sums);
   }
 
   /// The window sums with the contact stress rescaled when some samples came without records.
@@ -364,7 +374,9 @@ void Diagnostics::save(long long group_id) const {
   for (std::size_t b = 0; b < d.blocks.size(); ++b) {
     h5::Handle bg = h5::fresh_group(grp, "block_" + std::to_string(b));
     h5::attr(bg.get(), "samples", static_cast<long long>(d.blocks[b].samples));
-    for (const auto& [k, v] : d.blocks[b].sums) h5::write(bg.get(), k, v);
+    // A completed block is float32 already (round_to_float); write_compact stores float32
+    // only where that loses nothing, so a block of an older run stays float64.
+    for (const auto& [k, v] : d.blocks[b].sums) h5::write_compact(bg.get(), k, v, kBlockDeflate);
   }
 }
 

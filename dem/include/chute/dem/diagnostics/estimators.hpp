@@ -37,5 +37,8 @@ runfile::Scalar jackknife(const Sums& total, std::size_t samples, const std::vec
 
 /// a += s * b over the keys of b (keys of b missing in a are created).
 void add_sums(Sums& a, const Sums& b, double s = 1.0);
+/// Rounds every value to the nearest float32 (kept as double); values beyond float32's range
+/// stay as they are. A completed block's sums, so the checkpoint can store them as float32.
+void round_to_float(Sums& s);
 
 } // namespace chute::dem::diag

@@ -36,6 +36,11 @@ Handle open_group(hid_t parent, const std::string& name); // throws InputError w
 /// and deflated when the filter is available.
 void write(hid_t parent, const std::string& name, const std::vector<double>& v,
            std::size_t rows = 0, std::size_t cols = 0);
+/// A 1-D dataset of doubles stored as float32 when every value is a float32 (lossless; read()
+/// gives the same doubles back), shuffled and deflated at `deflate` (0: contiguous); otherwise
+/// as write() does.
+void write_compact(hid_t parent, const std::string& name, const std::vector<double>& v,
+                   int deflate);
 std::vector<double> read(hid_t parent, const std::string& name);
 /// Names of the links in a group.
 std::vector<std::string> list(hid_t group);
