@@ -7,3 +7,6 @@ target_include_directories(chute_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../de
 target_link_libraries(chute_bench PRIVATE chute_dem)
 # What streaming the engine's state costs on this machine, the floor under flat throughput.
 add_executable(chute_memory_stream memory_stream.cpp)
+# Each diagnostic's cost against none on a flowing state (bench/diag_cost.sh).
+add_executable(chute_diag_cost diag_cost.cpp)
+target_link_libraries(chute_diag_cost PRIVATE chute_dem)

@@ -128,7 +128,10 @@ void run(const dem::RunOptions& options, dem::RunControl control) {
      << (r.steady ? "yes, since t = " + std::to_string(r.steady_since)
                   : std::string("no (marked \"not steady\")"))
      << "\n  file: " << r.path << " (" << r.last_file_bytes / 1e6 << " MB; " << r.checkpoints
-     << " writes, " << r.checkpoint_seconds << " s writing; stepping " << r.wall_seconds << " s)\n"
+     << " writes, " << r.checkpoint_seconds << " s writing)\n"
+     << "  time: stepping " << r.stepping_seconds << " s, diagnostics " << r.diagnostics_seconds
+     << " s (" << r.diagnostic_samples << " samples), output " << r.output_seconds
+     << " s (series, snapshots, writes)\n"
      << "  lists: " << r.list_rebuilds << " rebuilds (" << r.wide_list_builds
      << " from a new wide list), " << r.near_list_builds << " near lists\n";
   std::cout << os.str();

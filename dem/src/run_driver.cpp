@@ -170,6 +170,9 @@ void Driver::write_static(hid_t f) const {
     h5::attr(g.id(), "last_start_time", session_start_);
     h5::attr(g.id(), "resumes", ds_.resumes);
     h5::attr(g.id(), "wall_seconds", ds_.wall_seconds);
+    h5::attr(g.id(), "stepping_seconds", ds_.split.stepping);
+    h5::attr(g.id(), "diagnostics_seconds", ds_.split.diagnostics);
+    h5::attr(g.id(), "output_seconds", ds_.split.output);
     h5::attr(g.id(), "sessions", ds_.sessions);
     // Who stepped the grains: chute, or the engine whose recorded run was replayed.
     if (!opt_.replay)
@@ -282,6 +285,9 @@ void Driver::commit(const std::string& state, bool final, const Trip* trip) {
       h5::attr(dg.id(), "end_step", static_cast<long long>(ds_.end_step));
       h5::attr(dg.id(), "fallback_average", ds_.fallback_average);
       h5::attr(dg.id(), "wall_seconds", ds_.wall_seconds);
+      h5::attr(dg.id(), "stepping_seconds", ds_.split.stepping);
+      h5::attr(dg.id(), "diagnostics_seconds", ds_.split.diagnostics);
+      h5::attr(dg.id(), "output_seconds", ds_.split.output);
       h5::attr(dg.id(), "resumes", ds_.resumes);
       h5::attr(dg.id(), "interrupted_by",
                out_.interrupted_by ? interruption_name(out_.interrupted_by) : std::string());

@@ -51,6 +51,12 @@ struct Snapshot {
   std::vector<std::int64_t> id;
 };
 
+/// Where a run's wall time went (seconds): stepping (the engine, with the contact records a
+/// sample needs), diagnostics (the samples) and output (series rows, snapshots, file writes).
+struct TimeSplit {
+  double stepping = 0, diagnostics = 0, output = 0;
+};
+
 /// The driver's own state, saved with each checkpoint (/checkpoint/driver).
 struct DriverState {
   bool steady = false;
@@ -62,6 +68,8 @@ struct DriverState {
   /// Times at which a steady state was latched and then refused, its average having drifted.
   std::vector<double> rejected_steady;
   double wall_seconds = 0; ///< stepping wall time, all sessions
+  /// The split of all sessions that measured it (files of chute before 2026-12-22 did not).
+  TimeSplit split;
   long long resumes = 0;
   std::string first_start, first_command, first_host;
   /// One line per session that stepped this file: "start time, code version, host".
@@ -121,7 +129,9 @@ private:
   std::string session_start_;
   RunOutcome out_;
   std::chrono::steady_clock::time_point last_commit_;
-  double output_seconds_ = 0;
+  double output_seconds_ = 0;      // series rows and snapshots, this process
+  double diagnostics_seconds_ = 0; // diagnostic samples, this process
+  TimeSplit session_split_;        // this process's, as of the last account
   volatile std::sig_atomic_t no_stop_ = 0;
   const volatile std::sig_atomic_t* stop_; // a signal number once asked to stop (RunControl)
 };

@@ -143,6 +143,10 @@ void Driver::setup_resume() {
   h5::read_attr(dg.id(), "fallback_average", v);
   ds_.fallback_average = v != 0;
   h5::read_attr(dg.id(), "wall_seconds", ds_.wall_seconds);
+  // Absent in files of older binaries: their sessions count in wall_seconds only.
+  h5::read_attr(dg.id(), "stepping_seconds", ds_.split.stepping);
+  h5::read_attr(dg.id(), "diagnostics_seconds", ds_.split.diagnostics);
+  h5::read_attr(dg.id(), "output_seconds", ds_.split.output);
   h5::read_attr(dg.id(), "resumes", ds_.resumes);
   ++ds_.resumes;
   ds_.vl_samples = h5::read<double>(dg.id(), "vl_samples");

@@ -141,6 +141,23 @@ RunOutcome Driver::run() {
   std::vector<ContactRecord> records;
   const bool want_records = diag_->needs_records();
   const double wall_before = ds_.wall_seconds;
+  const TimeSplit split_before = ds_.split;
+  double loop_writes = 0; // checkpoints written inside the loop
+  // This session's split of its wall time so far (the loop's, and every file write), added to
+  // the earlier sessions' for the provenance.
+  auto account = [&](double loop_wall) {
+    session_split_.diagnostics = diagnostics_seconds_;
+    session_split_.output = output_seconds_ + out_.checkpoint_seconds;
+    session_split_.stepping = loop_wall - diagnostics_seconds_ - output_seconds_ - loop_writes;
+    ds_.split.diagnostics = split_before.diagnostics + session_split_.diagnostics;
+    ds_.split.output = split_before.output + session_split_.output;
+    ds_.split.stepping = split_before.stepping + session_split_.stepping;
+  };
+  auto commit_in_loop = [&] {
+    const double before = out_.checkpoint_seconds;
+    commit("running", false);
+    loop_writes += out_.checkpoint_seconds - before;
+  };
   ProgressState ps;
   while (sim_->step_count() < ds_.end_step) {
     const std::uint64_t k = sim_->step_count() + 1;
@@ -186,13 +203,18 @@ RunOutcome Driver::run() {
         series_.push_back(measure(tally));
         on_series(k);
       }
+      double in_diag = 0;
       if (sample) {
+        const auto d0 = std::chrono::steady_clock::now();
         diag_->sample(*sim_, tally, want_records ? &records : nullptr);
         ds_.vl_samples.push_back(sim_->mean_velocity_x());
+        in_diag = std::chrono::duration<double>(std::chrono::steady_clock::now() - d0).count();
+        diagnostics_seconds_ += in_diag;
+        ++out_.diagnostic_samples;
       }
       if (snapshot_step) pending_.push_back(snapshot());
       output_seconds_ +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count() - in_diag;
     }
     if (k == ds_.end_step && refuse_drifting_average(k) && !opt_.quiet)
       std::cerr << "\nchute dem run: the average since t = " << ds_.rejected_steady.back()
@@ -216,17 +238,20 @@ RunOutcome Driver::run() {
     if (stop_now) {
       out_.interrupted_by = *stop_ != 0 ? int(*stop_) : -1;
       ds_.wall_seconds = wall_before + wall_now();
-      commit("running", false);
+      account(wall_now());
+      commit_in_loop();
       progress.finish();
       out_.state = "running";
       break;
     }
     if (checkpoint && k < ds_.end_step) {
       ds_.wall_seconds = wall_before + wall_now();
-      commit("running", false);
+      account(wall_now());
+      commit_in_loop();
     }
   }
   out_.wall_seconds = wall_now();
+  account(out_.wall_seconds);
   if (!out_.interrupted_by) {
     if (committed_snaps_.empty() || committed_snaps_.back().first != sim_->step_count())
       if (pending_.empty() || pending_.back().step != sim_->step_count())
@@ -244,7 +269,9 @@ RunOutcome Driver::run() {
   out_.steady_since = ds_.steady_since;
   out_.time = sim_->time();
   out_.step = sim_->step_count();
-  out_.output_seconds = output_seconds_;
+  out_.stepping_seconds = session_split_.stepping;
+  out_.diagnostics_seconds = session_split_.diagnostics;
+  out_.output_seconds = output_seconds_ + out_.checkpoint_seconds; // the final write too
   out_.list_rebuilds = sim_->neighbour_list().rebuild_count - rebuilds0;
   out_.wide_list_builds = sim_->neighbour_list().wide.build_count - wide0;
   out_.near_list_builds = sim_->near_list_builds() - near0;

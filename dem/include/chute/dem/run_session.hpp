@@ -87,7 +87,13 @@ struct RunOutcome {
   double checkpoint_seconds = 0; ///< wall time spent writing checkpoints (this process)
   double last_file_bytes = 0;
   double wall_seconds = 0;   ///< wall time of this process's stepping loop
-  double output_seconds = 0; ///< wall time of series/snapshot/tally output (this process)
+  /// This process's wall time split: the loop's stepping (the engine, contact records
+  /// included), its diagnostic samples, and output (series rows, snapshots and every file
+  /// write, checkpoint_seconds of it). stepping + diagnostics + output = wall + the writes
+  /// outside the loop (the first and the last).
+  double stepping_seconds = 0, diagnostics_seconds = 0;
+  double output_seconds = 0;
+  std::size_t diagnostic_samples = 0; ///< diagnostic samples this process took
   /// This process's Verlet list rebuilds, of them made from a new wide list (the others
   /// selected from the one held; wide_list.hpp), and near lists made (near_list.hpp).
   std::uint64_t list_rebuilds = 0, wide_list_builds = 0, near_list_builds = 0;
