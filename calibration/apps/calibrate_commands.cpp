@@ -417,8 +417,9 @@ void add_calibrate_commands(CLI::App& app) {
       ->capture_default_str();
   cl->add_option("--wall-load", ca->wall_load,
                  "direct: fit lambda/lambda_h = c0 + c1 Fr^p to lambda; moment: K from "
-                 "lambda = 2 K z_cm/W and the expansion from z_cm (docs/calibration.md)")
-      ->check(CLI::IsMember({"direct", "moment"}))
+                 "lambda = 2 K z_cm/W and the expansion from z_cm; expansion: K as moment, "
+                 "z_cm = H/(2 phi) + a V_L^2/(g cos theta) (docs/calibration.md)")
+      ->check(CLI::IsMember({"direct", "moment", "expansion"}))
       ->capture_default_str();
   cl->add_flag("--allow-partial", ca->allow_partial,
                "write the file even if some fits (not mu(Fr)) are unusable, without them");

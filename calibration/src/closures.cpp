@@ -205,6 +205,20 @@ FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs, const Wall
 }
 
 namespace {
+struct WeightedMean {
+  double value, stderr_, chi2_dof;
+};
+// K of lambda = 2 K z_cm / W: the weighted mean (a line of zero slope); its chi2/dof says whether
+// one K fits all, and scatter beyond the errors (a K that varies from run to run) widens its error.
+WeightedMean weighted_mean(const std::vector<double>& k, const std::vector<double>& sk) {
+  double sw = 0, swk = 0, chi2 = 0;
+  for (std::size_t i = 0; i < k.size(); ++i) sw += 1 / (sk[i] * sk[i]), swk += k[i] / (sk[i] * sk[i]);
+  const double kk = swk / sw;
+  for (std::size_t i = 0; i < k.size(); ++i) chi2 += (k[i] - kk) * (k[i] - kk) / (sk[i] * sk[i]);
+  const double dof = chi2 / double(k.size() - 1);
+  return {kk, std::sqrt(std::max(1.0, dof) / sw), dof};
+}
+
 // e = a Fr^p - data (the flow's expansion, 2 phi z_cm / H - 1).
 class ExpansionResidual final : public Residual {
 public:
@@ -259,15 +273,8 @@ FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
     throw InputError("wall load (moment): needs at least 3 runs with lambda, z_cm and a finite "
                      "width; got " + std::to_string(fr.size()) +
                      " (z_cm comes with chute dem export)");
-  // K: the weighted mean (a line of zero slope); its chi2/dof says whether one K fits all.
-  std::vector<double> ones(fr.size(), 1.0);
-  double sw = 0, swk = 0, chi2 = 0;
-  for (std::size_t i = 0; i < k.size(); ++i) sw += 1 / (sk[i] * sk[i]), swk += k[i] / (sk[i] * sk[i]);
-  const double kk = swk / sw;
-  for (std::size_t i = 0; i < k.size(); ++i) chi2 += (k[i] - kk) * (k[i] - kk) / (sk[i] * sk[i]);
-  const double k_dof = chi2 / double(k.size() - 1);
-  // Scatter beyond the errors (a K that varies a little from run to run) widens its error.
-  const double k_err = std::sqrt(std::max(1.0, k_dof) / sw);
+  const WeightedMean km = weighted_mean(k, sk);
+  const double kk = km.value, k_err = km.stderr_, k_dof = km.chi2_dof;
 
   ExpansionResidual res(fr, e);
   NlinearFit fit(res, se, opt.fit);
@@ -295,6 +302,75 @@ FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
                        fmt(p) + " +- " + fmt(std::sqrt(vp)) + " (chi2/dof " + fmt(x.chi2_dof) +
                        ")");
   return expand_wall_load(r, p, opt.phi);
+}
+
+namespace {
+// r = a x - rise: the rise of the centre of mass, z_cm - H/(2 phi), against x = V_L^2/(g cos theta)
+// (docs/calibration.md, eq. (W2)); linear, so GSL's solver lands in one step.
+class RiseResidual final : public Residual {
+public:
+  RiseResidual(std::vector<double> x, std::vector<double> rise)
+      : x_(std::move(x)), rise_(std::move(rise)) {}
+  std::size_t n() const override { return x_.size(); }
+  std::size_t p() const override { return 1; }
+  std::vector<std::string> names() const override { return {"a"}; }
+  void evaluate(const double* c, double* f) const noexcept override {
+    for (std::size_t i = 0; i < x_.size(); ++i) f[i] = c[0] * x_[i] - rise_[i];
+  }
+  void jacobian(const double*, double* jac) const noexcept override {
+    for (std::size_t i = 0; i < x_.size(); ++i) jac[i] = x_[i];
+  }
+  double identifiability_scale(std::size_t, const double* c) const noexcept override {
+    return std::abs(c[0]);
+  }
+
+private:
+  std::vector<double> x_, rise_;
+};
+} // namespace
+
+FitResult fit_wall_load_expansion(const std::vector<runfile::RunSummary>& runs,
+                                  const WallLoadOptions& opt, std::vector<SkippedInput>& skipped) {
+  std::vector<double> k, sk, x, rise, sr;
+  for (const auto& s : runs) {
+    if (!has_with_error(s, "lambda") || !has_with_error(s, "z_cm") || !s.has("V_L") ||
+        !(s.width > 0.0) || !(s.holdup > 0.0) || !(s.value("z_cm") > 0.0)) {
+      skipped.push_back({s.path, "wall load (expansion): needs lambda and z_cm with positive "
+                                 "standard errors, V_L, holdup and a finite width"});
+      continue;
+    }
+    const double lam = s.value("lambda"), z = s.value("z_cm"), v = s.value("V_L");
+    const double rl = s.stderr_of("lambda") / lam, rz = s.stderr_of("z_cm") / z;
+    k.push_back(lam * s.width / (2.0 * z)); // (W1)
+    sk.push_back(k.back() * std::sqrt(rl * rl + rz * rz));
+    x.push_back(v * v / std::cos(s.angle_deg * kDeg)); // (W2): V_L^2 / (g cos theta)
+    rise.push_back(z - s.holdup / (2.0 * opt.phi));
+    sr.push_back(s.stderr_of("z_cm"));
+  }
+  if (k.size() <= 2)
+    throw InputError("wall load (expansion): needs at least 3 runs with lambda, z_cm and a finite "
+                     "width; got " + std::to_string(k.size()) +
+                     " (z_cm comes with chute dem export)");
+  const WeightedMean km = weighted_mean(k, sk);
+  RiseResidual res(x, rise);
+  NlinearFit fit(res, sr, opt.fit);
+  FitResult r = fit.solve({0.0});
+  r.model = "lambda = 2 K z_cm / W, z_cm = H/(2 phi) + a V_L^2/(g cos theta) (expansion route)";
+  if (!r.ok()) {
+    r.problems.insert(r.problems.begin(),
+                      "the rise fit z_cm - H/(2 phi) = a V_L^2/(g cos theta) failed");
+    return r;
+  }
+  const double a = r.value("a"), va = r.cov("a", "a");
+  r.warnings.push_back("K = " + fmt(km.value) + " +- " + fmt(km.stderr_) + " over " +
+                       std::to_string(k.size()) + " runs, chi2/dof of one K = " +
+                       fmt(km.chi2_dof) + "; a = " + fmt(a) + " +- " + fmt(std::sqrt(va)) +
+                       " (chi2/dof " + fmt(r.chi2_dof) + ")");
+  r.params = {{"K", km.value, km.stderr_, false},
+              {"a", a, std::sqrt(va), false},
+              {"phi", opt.phi, 0.0, true}};
+  r.covariance = {km.stderr_ * km.stderr_, 0.0, 0.0, 0.0, va, 0.0, 0.0, 0.0, 0.0};
+  return r;
 }
 
 // ---------------------------------------------------------------- everything
@@ -388,9 +464,11 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
   attempt(
       "wall load",
       [&] {
-        return opt.wall_load.route == "moment"
-                   ? fit_wall_load_moment(in.runs, opt.wall_load, notes_skipped)
-                   : fit_wall_load(in.runs, opt.wall_load, notes_skipped);
+        if (opt.wall_load.route == "moment")
+          return fit_wall_load_moment(in.runs, opt.wall_load, notes_skipped);
+        if (opt.wall_load.route == "expansion")
+          return fit_wall_load_expansion(in.runs, opt.wall_load, notes_skipped);
+        return fit_wall_load(in.runs, opt.wall_load, notes_skipped);
       },
       c.wall_load);
   // 5. the transverse viscosity, through the basal closures the model will be run with: the

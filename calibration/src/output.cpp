@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "chute/calibration/output.hpp"
 
 #include "chute/common/json.hpp"
@@ -300,7 +301,17 @@ std::string calibration_toml(const Closures& c, const Provenance& prov) {
     omitted(os, "slip", c.slip);
   }
 
-  if (c.wall_load && c.wall_load->ok()) {
+  const auto& wp = c.wall_load ? c.wall_load->params : std::vector<Parameter>{};
+  const bool expansion =
+      std::any_of(wp.begin(), wp.end(), [](const Parameter& q) { return q.name == "K"; });
+  if (c.wall_load && c.wall_load->ok() && expansion) {
+    os << "\n[wall_load]  # lambda = 2 K z_cm / W, z_cm = H/(2 phi) + a V_L^2/(g cos theta)\n";
+    toml_comments(os, *c.wall_load);
+    os << "form = \"moment_expansion\"\n";
+    os << "phi = " << tn(c.wall_load->value("phi")) << "\n";
+    toml_fit_keys(os, *c.wall_load, {"K", "a"});
+    toml_stats(os, *c.wall_load);
+  } else if (c.wall_load && c.wall_load->ok()) {
     os << "\n[wall_load]  # lambda = H/(phi W) (c0 + c1 Fr^p), Fr = V_L/sqrt(g H cos theta)\n";
     toml_comments(os, *c.wall_load);
     os << "form = \"hydrostatic_power\"\n";

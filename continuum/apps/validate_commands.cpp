@@ -419,9 +419,9 @@ void add_validate_commands(CLI::App& app) {
       ->check(CLI::IsMember({"lumped", "transverse"}));
   c->add_flag("--one-way", o->one_way, "only the given split, not also its reverse");
   c->add_option("--wall-load", o->wall_load,
-                "how the wall-load closure is calibrated: direct or moment (as calibrate "
-                "closures)")
-      ->check(CLI::IsMember({"direct", "moment"}));
+                "how the wall-load closure is calibrated: direct, moment or expansion (as "
+                "calibrate closures)")
+      ->check(CLI::IsMember({"direct", "moment", "expansion"}));
   c->add_option("--tol-vl", o->tol_vl, "target for V_L (relative, default 0.10)");
   c->add_option("--tol-boundary", o->tol_boundary, "target for V_b and V_w (default 0.15)");
   c->add_option("--tol-profile", o->tol_profile,

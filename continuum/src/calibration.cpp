@@ -81,8 +81,8 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kTables = {
       "wall_n_points"}},
     {"slip", {"slope", "slope_stderr", "intercept", "intercept_stderr", "chi2_dof", "n_points"}},
     {"wall_load",
-     {"form", "phi", "c0", "c0_stderr", "c1", "c1_stderr", "p", "p_stderr", "chi2_dof",
-      "n_points"}},
+     {"form", "phi", "c0", "c0_stderr", "c1", "c1_stderr", "p", "p_stderr", "K", "K_stderr", "a",
+      "a_stderr", "chi2_dof", "n_points"}},
     {"rheology", {"mu_s", "mu_2", "i0", "shear_rate_reg"}},
     {"transverse_stress",
      {"form", "a", "a_stderr", "b", "b_stderr", "covariance", "chi2_dof", "n_points"}},
@@ -235,13 +235,22 @@ Calibration read_calibration(const std::string& path) {
   if (const auto* t = table("wall_load")) {
     Table s{t, path, "wall_load"};
     const auto form = (*t)["form"].value<std::string>();
-    if (!form || *form != "hydrostatic_power")
+    // The form is chosen here, once: every form is the kernel WallLoad (closures.hpp).
+    if (form && *form == "hydrostatic_power") {
+      c.wall_load.phi = s.number_in("phi", 1e-6, 1.0, "(0, 1]");
+      c.wall_load.c0 = s.number_in("c0", 0.0, 1e6, "[0, 1e6]");
+      c.wall_load.c1 = s.number_in("c1", -1e6, 1e6, "[-1e6, 1e6]");
+      c.wall_load.p = s.number_in("p", -10.0, 10.0, "[-10, 10]");
+    } else if (form && *form == "moment_expansion") {
+      chute::laws::WallLoadExpansion e;
+      e.phi = s.number_in("phi", 1e-6, 1.0, "(0, 1]");
+      e.k = s.number_in("K", 0.0, 1e6, "[0, 1e6]");
+      e.a = s.number_in("a", 0.0, 1e6, "[0, 1e6]");
+      c.wall_load = e.as_power();
+    } else {
       throw InputError(path + ": [wall_load] form = \"" + form.value_or("") +
-                       "\" is not known; allowed: \"hydrostatic_power\"");
-    c.wall_load.phi = s.number_in("phi", 1e-6, 1.0, "(0, 1]");
-    c.wall_load.c0 = s.number_in("c0", 0.0, 1e6, "[0, 1e6]");
-    c.wall_load.c1 = s.number_in("c1", -1e6, 1e6, "[-1e6, 1e6]");
-    c.wall_load.p = s.number_in("p", -10.0, 10.0, "[-10, 10]");
+                       "\" is not known; allowed: \"hydrostatic_power\", \"moment_expansion\"");
+    }
   } else {
     c.notes.emplace_back(hydrostatic_note());
   }

@@ -196,6 +196,38 @@ TEST_CASE("boundary velocities, slip and wall load recovered from synthetic runs
     CHECK_THROWS_AS(fit_wall_load_moment(no_z, o, sk), chute::InputError);
     CHECK(sk.size() == no_z.size());
   }
+  SECTION("wall load by the expansion route: K and a recovered from lambda and z_cm") {
+    // Truth lambda = 2 K z_cm / W, z_cm = H/(2 phi) + a V_L^2/(g cos theta), drawn through the
+    // generator's power form with c0 = K, c1 = 2 phi K a, p = 2 (the identity (W3)).
+    const double k_true = 0.85, a_true = 0.003;
+    Truth t2 = t;
+    t2.c0 = k_true;
+    t2.c1 = 2.0 * t2.phi * k_true * a_true;
+    t2.p = 2.0;
+    const auto r2 = synthetic_runs(t2, 47);
+    std::vector<SkippedInput> sk;
+    WallLoadOptions o;
+    o.route = "expansion";
+    const FitResult wl = fit_wall_load_expansion(r2, o, sk);
+    REQUIRE(wl.ok());
+    CHECK(sk.empty());
+    for (const auto& [k, v] : {std::pair{"K", k_true}, {"a", a_true}}) {
+      INFO(k << " = " << wl.value(k) << " +- " << wl.stderr_of(k));
+      CHECK(std::abs(wl.value(k) - v) < 3.0 * wl.stderr_of(k));
+      CHECK(wl.stderr_of(k) < 0.05 * v);
+    }
+    CHECK(wl.param("phi").fixed);
+    // the closed form the model evaluates: WallLoadExpansion and its power form agree
+    const chute::laws::WallLoadExpansion e{wl.value("K"), wl.value("a"), wl.value("phi")};
+    const double th = 0.6, v = 30.0;
+    CHECK(e.as_power()(6.0, 68.0, chute::laws::froude(v, 6.0, th)) ==
+          Approx(e(6.0, 68.0, v, th)).epsilon(1e-13));
+    auto no_z = r2;
+    for (auto& s : no_z) s.scalars.erase("z_cm");
+    sk.clear();
+    CHECK_THROWS_AS(fit_wall_load_expansion(no_z, o, sk), chute::InputError);
+    CHECK(sk.size() == no_z.size());
+  }
   SECTION("hydrostatic wall load: p not identifiable, fixed and reported") {
     Truth t3 = t;
     t3.c1 = 0.0;

@@ -1,5 +1,6 @@
 // Calibration file reader: values, defaults with notes, errors naming the key.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -99,6 +100,27 @@ TEST_CASE("calibration file: absent tables take the documented default and say s
   CHECK(has_note(c, "boundary_velocity: absent"));
   CHECK(has_note(c, "scaling: absent"));
   CHECK_FALSE(has_note(c, "friction:"));
+}
+
+TEST_CASE("calibration file: the moment_expansion wall load against its closed form",
+          "[continuum][calibration][sanitize]") {
+  const Calibration c = read_calibration(
+      write_tmp("expansion.toml", "format = \"chute-calibration\"\nformat_version = 1\n"
+                                  "[friction]\nmu_min = 0.3\nfr0 = 5\nmu_sat = 0.7\n"
+                                  "[wall_load]\nform = \"moment_expansion\"\nphi = 0.6\n"
+                                  "K = 0.8\nK_stderr = 0.01\na = 0.003\na_stderr = 1e-4\n"));
+  // H = 6, W = 68, V_L = 40, theta = 30 deg: z_cm = 6/1.2 + 0.003 * 1600 / cos(30 deg)
+  // = 10.542562584220406, lambda = 2 * 0.8 * z_cm / 68 (docs/calibration.md, (W1)-(W2)).
+  const double theta = 30.0 * 3.14159265358979323846 / 180.0;
+  const double fr = 40.0 / std::sqrt(6.0 * std::cos(theta));
+  CHECK(c.wall_load(6.0, 68.0, fr) == Approx(0.24806029609930366).epsilon(1e-13));
+  CHECK(c.wall_load.p == 2.0);
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("expansion_bad.toml",
+                                 "format = \"chute-calibration\"\nformat_version = 1\n"
+                                 "[wall_load]\nform = \"moment_expansion\"\nphi = 0.6\n"
+                                 "K = 0.8\na = -1\n")),
+      Catch::Contains("[wall_load] a") && Catch::Contains("-1"));
 }
 
 TEST_CASE("calibration file: bad input names file, key and range", "[continuum][calibration][sanitize]") {

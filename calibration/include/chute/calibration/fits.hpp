@@ -127,13 +127,18 @@ struct WallLoadOptions {
   /// direct: lambda/lambda_h = c0 + c1 Fr^p fitted to lambda. moment: the walls carry K times
   /// the weight's first moment, lambda = 2 K z_cm / W (docs/calibration.md, "Wall load"): K
   /// from lambda and z_cm, the expansion 2 phi z_cm / H - 1 = a Fr^p from z_cm; the same law
-  /// with c0 = K, c1 = K a.
+  /// with c0 = K, c1 = K a. expansion: K as in moment, z_cm = H/(2 phi) + a V_L^2/(g cos theta)
+  /// fitted to z_cm (closures.hpp WallLoadExpansion): two constants, K and a.
   std::string route = "direct";
 };
 FitResult fit_wall_load(const std::vector<runfile::RunSummary>& runs,
                         const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
 FitResult fit_wall_load_moment(const std::vector<runfile::RunSummary>& runs,
                                const WallLoadOptions& options, std::vector<SkippedInput>& skipped);
+/// Parameters K, a and phi (fixed); written as [wall_load] form = "moment_expansion".
+FitResult fit_wall_load_expansion(const std::vector<runfile::RunSummary>& runs,
+                                  const WallLoadOptions& options,
+                                  std::vector<SkippedInput>& skipped);
 
 // ---------------------------------------------------------------- 5. transverse viscosity
 /// One face of a run's depth-averaged profile for the transverse viscosity

@@ -105,4 +105,30 @@ struct WallLoad {
   }
 };
 
+/// Side-wall load from the weight's first moment (docs/calibration.md, "Wall load, expansion
+/// route", eqs. (W1)-(W3)): the walls carry K times the hydrostatic moment, lambda = 2 K z_cm / W
+/// (W1), and the flow's centre of mass rises above the dense column's H/(2 phi) by its
+/// fluctuation energy, z_cm = H/(2 phi) + a V_L^2 / (g cos theta) (W2). Two constants, K and a.
+struct WallLoadExpansion {
+  double k = 1.0;   // wall-normal to hydrostatic vertical stress, integrated over the depth
+  double a = 0.0;   // rise of z_cm per unit V_L^2 / (g cos theta)
+  double phi = 0.6; // packing fraction of the dense column
+  double z_cm(double holdup, double velocity, double theta) const noexcept {
+    return holdup / (2.0 * phi) + a * velocity * velocity / std::cos(theta); // (W2)
+  }
+  double operator()(double holdup, double width, double velocity, double theta) const noexcept {
+    return 2.0 * k * z_cm(holdup, velocity, theta) / width; // (W1)
+  }
+  /// The same law in WallLoad's form (W3): Fr^2 = V_L^2 / (g H cos theta) makes
+  /// lambda = H/(phi W) (K + 2 phi K a Fr^2), i.e. c0 = K, c1 = 2 phi K a, p = 2.
+  WallLoad as_power() const noexcept {
+    WallLoad w;
+    w.phi = phi;
+    w.c0 = k;
+    w.c1 = 2.0 * phi * k * a;
+    w.p = 2.0;
+    return w;
+  }
+};
+
 } // namespace chute::laws
