@@ -55,6 +55,14 @@ def read(path):
             "source_angle_deg": math.nan, "source": "", "source_path": "",
             "exported_from": text(f["provenance"].attrs.get("exported_from", "")),
         }
+        # Time to the steady verdict since this run's own start: a run that tripped went on
+        # stiffer (the tripped segments in /history, same angle); steady_since is of the last.
+        seg0 = 0.0
+        for g in (f["history"].values() if "history" in f else []):
+            a = g.attrs
+            if text(a.get("state", "")) == "tripped" and float(a.get("angle_deg", math.nan)) == r["angle_deg"]:
+                seg0 = max(seg0, float(a["time_offset"]) + float(a["continued_at"]))
+        r["t_steady"] = seg0 + r["steady_since"]
         if "initial" in f:
             ia = f["initial"].attrs
             r["source_angle_deg"] = float(ia.get("angle_deg", math.nan))
@@ -163,23 +171,25 @@ def main():
 
     # Continuation.
     lines += ["", "## Continuation: from the steady state of another angle", "",
-              "| θ | from | V_L from rest | V_L continued | ΔV_L | Δμ_b | Δμ_w | Δλ | regimes | verdict |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "| θ | from | V_L from rest | V_L continued | ΔV_L | Δμ_b | Δμ_w | Δλ | regimes | verdict | "
+              "time units to steady: from rest → continued |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     conts = by(r"H6_cont_theta[\d.]+_r\d+\.h5")
     for c_run in sorted(conts, key=lambda r: (r["angle_deg"], r["source_angle_deg"])):
         ref = main_run.get((c_run["holdup"], c_run["angle_deg"]))
         src = f"{c_run['source_angle_deg']:g}°" if np.isfinite(c_run["source_angle_deg"]) else "?"
         if not c_run["steady"] or ref is None:
             why = "not steady" if not c_run["steady"] else "no run from rest"
-            lines.append(f"| {c_run['angle_deg']:g}° | {src} | | {pm(c_run, 'V_L', 2)} | | | | | | {why} |")
+            lines.append(f"| {c_run['angle_deg']:g}° | {src} | | {pm(c_run, 'V_L', 2)} | | | | | | {why} | |")
             continue
         c = compare(ref, c_run)
         same = c["agree"] and ref["regime"] == c_run["regime"]
         lines.append(f"| {c_run['angle_deg']:g}° | {src} | {pm(ref, 'V_L', 2)} | {pm(c_run, 'V_L', 2)} | "
                      f"{100*c['dV_L']:+.1f} % | {zcells(c)} | {ref['regime']} → {c_run['regime']} | "
-                     f"{'same state' if same else '**hysteresis**'} |")
+                     f"{'same state' if same else '**hysteresis**'} | "
+                     f"{ref['t_steady']:.0f} → {c_run['t_steady']:.0f} |")
     if not conts:
-        lines.append("| 27°, 40° | | | | | | | | | not run yet |")
+        lines.append("| 27°, 40° | | | | | | | | | not run yet | |")
 
     # Accuracy against cost at 27 deg.
     cost = [r for r in by(r"H6_cost_theta27_r\d+\.h5")]

@@ -13,7 +13,7 @@ $py - <<'PY' || exit 1
 import h5py, numpy as np, os
 os.makedirs("ds")
 def run(name, theta, V, mub=0.40, muw=0.45, lam=0.30, se=0.01, kn=2e4, spc=20, seed=1,
-        regime="C", steady=True, src_angle=None, wall=600.0, dur=300.0):
+        regime="C", steady=True, src_angle=None, wall=600.0, dur=300.0, history=()):
     with h5py.File("ds/" + name, "w") as f:
         s = f.create_group("summary").attrs
         s["state"] = np.bytes_("steady" if steady else "finished"); s["regime"] = np.bytes_(regime)
@@ -25,6 +25,10 @@ def run(name, theta, V, mub=0.40, muw=0.45, lam=0.30, se=0.01, kn=2e4, spc=20, s
         sc["steps_per_collision"] = float(spc); sc["seed"] = np.int64(seed)
         f.create_group("parameters").attrs["dt"] = 1e-3 / spc
         f.create_group("provenance").attrs["wall_seconds"] = wall
+        for k, (a, state, off, at) in enumerate(history):   # earlier segments, as a resume keeps them
+            h = f.require_group("history").create_group("source%d" % (k + 1)).attrs
+            h["angle_deg"] = float(a); h["state"] = np.bytes_(state)
+            h["time_offset"] = float(off); h["continued_at"] = float(at)
         if src_angle is not None:
             i = f.create_group("initial").attrs
             i["angle_deg"] = float(src_angle); i["run_file"] = np.bytes_("/x/src.h5")
@@ -36,7 +40,10 @@ run("H6_soft_theta20_r0000.h5", 20, 12.12, mub=0.40 + 0.0141, kn=2e5, spc=50)
 run("H6_soft_theta40_r0000.h5", 40, 77.7, kn=2e5, spc=50)
 run("H6_theta27_seed2.h5", 27, 32.0, seed=2)
 run("H6_theta27_seed3.h5", 27, 33.0, seed=3)
-run("H6_cont_theta27_r0000.h5", 27, 31.1, src_angle=25)
+# tripped at t = 50 + 100 since its start, then steady 100 later: 250 to steady; the 25 deg
+# source's own history does not count
+run("H6_cont_theta27_r0000.h5", 27, 31.1, src_angle=25,
+    history=[(27, "tripped", 50.0, 100.0), (25, "steady", 0.0, 900.0)])
 run("H6_cont_theta27_r0001.h5", 27, 31.0, regime="AC", src_angle=35)
 # errors against the stiffest, finest run: 2e4/20 +2 %, the others smaller
 err = {(2e4, 20): 0.02, (2e4, 50): 0.015, (5e4, 20): 0.01, (5e4, 50): 0.005, (2e5, 20): 0.002, (2e5, 50): 0.0}
@@ -69,6 +76,8 @@ r = row("| 27°", "## Seed scatter")
 check("1, 2, 3" in r and "32.000 ± 1.000" in r and "| 100.0 |" in r, "seeds at 27°: mean 32, std 1, 100x the stderr")
 c = t.split("## Continuation")[1].split("\n## ")[0]
 check("| 27° | 25° |" in c and "same state" in c, "continuation from 25°: same state")
+check([l for l in c.splitlines() if l.startswith("| 27° | 25° |")][0].endswith("| 100 → 250 |"),
+      "time to steady counts the tripped segment, not the source's history")
 check("| 27° | 35° |" in c and "C → AC" in c and "**hysteresis**" in c, "continuation from 35°: another regime")
 a = t.split("## What accuracy costs")[1]
 check("Reference: `H6_cost_theta27_r0005.h5` (k_n 2e+05, 50 steps" in a, "cost reference: 2e5 at 50")
