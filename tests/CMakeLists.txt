@@ -26,6 +26,9 @@ foreach(part dem calibration continuum)
     target_link_libraries(test_${part} PRIVATE chute_${part} Catch2::Catch2 GSL::gsl)
     target_compile_definitions(test_${part} PRIVATE
       CHUTE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CHUTE_BINARY="$<TARGET_FILE:chute>")
+    if(part STREQUAL "calibration") # the calibration file written here, read by the model
+      target_link_libraries(test_calibration PRIVATE chute_continuum)
+    endif()
     if(part STREQUAL "dem") # white-box tests of the engine's private parts (threads, force loop)
       target_include_directories(test_dem PRIVATE ${CMAKE_SOURCE_DIR}/dem/src)
     endif()

@@ -44,6 +44,7 @@ struct ClosureArgs : FrictionArgs {
   bool allow_partial = false;
   double slip_min_fr = 2.0;
   std::string wall_load = "direct";
+  std::string wall_velocity = "linear";
 };
 
 /// A constant as the reports print it (the stream's default format).
@@ -287,6 +288,7 @@ void run_closures(const ClosureArgs& a) {
   opt.slip_min_fr = a.slip_min_fr;
   opt.wall_load.fit = fit_options(a);
   opt.wall_load.route = a.wall_load;
+  opt.wall_velocity = a.wall_velocity;
   Closures c = fit_closures(in, opt);
 
   struct Item {
@@ -303,6 +305,7 @@ void run_closures(const ClosureArgs& a) {
        paper_line(paper::boundary_slope, paper::boundary_intercept)},
       {"boundary_velocity_wall", &c.boundary_wall,
        paper_line(paper::boundary_slope, paper::boundary_intercept)},
+      {"wall_velocity", &c.wall_velocity, {}}, // (V1); the paper's V_w is the line above
       {"slip", &c.slip, paper_line(paper::slip_slope, paper::slip_intercept)},
       {"wall_load", &c.wall_load, paper_wall_load()},
       {"transverse_stress", &c.transverse_viscosity, {}}, // the paper has no transverse closure
@@ -420,6 +423,12 @@ void add_calibrate_commands(CLI::App& app) {
                  "lambda = 2 K z_cm/W and the expansion from z_cm; expansion: K as moment, "
                  "z_cm = H/(2 phi) + a V_L^2/(g cos theta) (docs/calibration.md)")
       ->check(CLI::IsMember({"direct", "moment", "expansion"}))
+      ->capture_default_str();
+  cl->add_option("--wall-velocity", ca->wall_velocity,
+                 "linear: V_w from the [boundary_velocity] line; saturating: also fit "
+                 "Fr_w = Fr_L (r0 + (1 - r0) Fr_L^2/(Fr_L^2 + F1^2)) and write it as "
+                 "[wall_velocity], which the model then uses (docs/calibration.md, eq. (V1))")
+      ->check(CLI::IsMember({"linear", "saturating"}))
       ->capture_default_str();
   cl->add_flag("--allow-partial", ca->allow_partial,
                "write the file even if some fits (not mu(Fr)) are unusable, without them");

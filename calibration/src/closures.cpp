@@ -54,6 +54,100 @@ FitResult fit_boundary_velocity(const std::vector<runfile::RunSummary>& runs, Bo
   return r;
 }
 
+namespace {
+// Fr_w = Fr_L (r0 + (1 - r0) s), s = Fr_L^2/(Fr_L^2 + F1^2) (eq. (V1)); internal (r0, ln F1).
+class WallVelocityResidual final : public Residual {
+public:
+  WallVelocityResidual(std::vector<double> fr_l, std::vector<double> fr_w)
+      : x_(std::move(fr_l)), y_(std::move(fr_w)) {}
+  std::size_t n() const override { return x_.size(); }
+  std::size_t p() const override { return 2; }
+  std::vector<std::string> names() const override { return {"r0", "f1"}; }
+  static laws::SaturatingWallVelocity law(const double* u) noexcept {
+    return {u[0], std::exp(u[1])};
+  }
+  void evaluate(const double* u, double* f) const noexcept override {
+    const auto w = law(u);
+    for (std::size_t i = 0; i < x_.size(); ++i) f[i] = w.froude(x_[i]) - y_[i];
+  }
+  void jacobian(const double* u, double* jac) const noexcept override {
+    const auto w = law(u);
+    for (std::size_t i = 0; i < x_.size(); ++i) {
+      jac[i * 2] = w.d_dr0(x_[i]);
+      jac[i * 2 + 1] = w.d_df1(x_[i]) * w.f1; // d/d ln F1
+    }
+  }
+  void to_physical(const double* u, double* x, double* dxdu) const noexcept override {
+    x[0] = u[0];
+    x[1] = std::exp(u[1]);
+    dxdu[0] = 1.0;
+    dxdu[1] = x[1];
+  }
+  void to_internal(const double* x, double* u) const noexcept override {
+    u[0] = x[0];
+    u[1] = std::log(x[1]);
+  }
+  double identifiability_scale(std::size_t j, const double* x) const noexcept override {
+    return j == 0 ? std::max(std::abs(x[0]), 0.05) : std::abs(x[1]);
+  }
+
+private:
+  std::vector<double> x_, y_;
+};
+} // namespace
+
+FitResult fit_wall_velocity_saturating(const std::vector<runfile::RunSummary>& runs,
+                                       std::vector<SkippedInput>& skipped,
+                                       const FitOptions& options) {
+  std::vector<double> x, y, sigma;
+  for (const auto& s : runs) {
+    if (!has_with_error(s, "V_w") || !s.has("V_L") || !(s.holdup > 0.0) ||
+        !(s.value("V_L") > 0.0)) {
+      skipped.push_back({s.path, "V_w relation (froude_saturating): needs V_w with a positive "
+                                 "V_w_stderr, V_L > 0 and holdup"});
+      continue;
+    }
+    const double sc = std::sqrt(s.holdup * std::cos(s.angle_deg * kDeg)); // sqrt(g H cos theta)
+    x.push_back(s.value("V_L") / sc);
+    y.push_back(s.value("V_w") / sc);
+    sigma.push_back(s.stderr_of("V_w") / sc);
+  }
+  if (x.size() < 3)
+    throw InputError("V_w relation (froude_saturating): the fit of Fr_w = Fr_L (r0 + (1 - r0) "
+                     "Fr_L^2/(Fr_L^2 + F1^2)) needs at least 3 runs with V_w (positive "
+                     "V_w_stderr), V_L > 0 and holdup; got " +
+                     std::to_string(x.size()));
+  // Start: F1 on a log grid over the data's Fr_L, r0 at each by weighted least squares (the law
+  // is linear in r0), the lowest chi2 kept; GSL refines both.
+  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+  double best_chi2 = std::numeric_limits<double>::infinity(), r0 = 0.4, f1 = *hi;
+  for (int k = 0; k <= 40; ++k) {
+    const double f = *lo / 3.0 * std::pow(9.0 * *hi / *lo, k / 40.0);
+    double saa = 0, sab = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double s2 = x[i] * x[i] / (x[i] * x[i] + f * f), w = 1.0 / (sigma[i] * sigma[i]);
+      const double a = x[i] * (1.0 - s2), b = y[i] - x[i] * s2;
+      saa += w * a * a, sab += w * a * b;
+    }
+    const double r = sab / saa;
+    const laws::SaturatingWallVelocity law{r, f};
+    double chi2 = 0;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      chi2 += std::pow((law.froude(x[i]) - y[i]) / sigma[i], 2);
+    if (chi2 < best_chi2) best_chi2 = chi2, r0 = r, f1 = f;
+  }
+  WallVelocityResidual res(x, y);
+  NlinearFit fit(res, sigma, options);
+  FitResult r = fit.solve({r0, f1});
+  r.model = "Fr_w = Fr_L (r0 + (1 - r0) Fr_L^2/(Fr_L^2 + F1^2))";
+  r.warnings.push_back("errors of V_L are neglected (only those of V_w weight the fit)");
+  if (r.ok() && !(r.value("r0") >= 0.0 && r.value("r0") <= 1.0))
+    r.warnings.push_back("r0 = " + fmt(r.value("r0")) +
+                         " is outside [0, 1], which the calibration reader refuses (the wall "
+                         "layer neither outruns the core nor runs backwards)");
+  return r;
+}
+
 FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
                    std::vector<SkippedInput>& skipped) {
   std::vector<double> x, y, sigma;
@@ -459,6 +553,14 @@ Closures fit_closures(const InputSet& in, const ClosureOptions& opt) {
       "V_w relation",
       [&] { return fit_boundary_velocity(in.runs, Boundary::wall, c.alpha_used, notes_skipped); },
       c.boundary_wall);
+  if (opt.wall_velocity == "saturating")
+    attempt(
+        "V_w relation (froude_saturating)",
+        [&] { return fit_wall_velocity_saturating(in.runs, notes_skipped, opt.friction.fit); },
+        c.wall_velocity);
+  else if (opt.wall_velocity != "linear")
+    throw InputError("closures: wall velocity '" + opt.wall_velocity +
+                     "' is not known; allowed: linear, saturating");
   attempt(
       "slip relation", [&] { return fit_slip(in.runs, opt.slip_min_fr, notes_skipped); }, c.slip);
   attempt(

@@ -292,6 +292,20 @@ std::string calibration_toml(const Closures& c, const Provenance& prov) {
   if (vb != vw)
     os << "# [boundary_velocity] omitted: it needs both the basal and the wall relation\n";
 
+  if (c.wall_velocity && c.wall_velocity->ok()) {
+    const FitResult& w = *c.wall_velocity;
+    os << "\n[wall_velocity]  # replaces the wall line of [boundary_velocity]: "
+          "Fr_w = Fr_L (r0 + (1 - r0) Fr_L^2/(Fr_L^2 + f1^2)), Fr = V/sqrt(g H cos theta)\n";
+    toml_comments(os, w);
+    os << "form = \"froude_saturating\"\n";
+    toml_fit_keys(os, w, {"r0", "f1"});
+    os << "covariance = [[" << tn(w.covariance[0]) << ", " << tn(w.covariance[1]) << "], ["
+       << tn(w.covariance[2]) << ", " << tn(w.covariance[3]) << "]]  # order r0, f1\n";
+    toml_stats(os, w);
+  } else {
+    omitted(os, "wall_velocity", c.wall_velocity);
+  }
+
   if (c.slip && c.slip->ok()) {
     os << "\n[slip]  # Fr_b = slope g_b/sqrt(T_b) + intercept\n";
     toml_comments(os, *c.slip);

@@ -40,7 +40,7 @@ const char* const kMetrics[] = {"V_L",    "V_b",          "V_w", "mu_b",
 struct Options {
   std::vector<std::string> runs;
   std::vector<double> train_holdups;
-  std::string out_dir, model = "lumped", wall_load = "direct";
+  std::string out_dir, model = "lumped", wall_load = "direct", wall_velocity = "linear";
   double tol_vl = 0.10, tol_boundary = 0.15, tol_profile = 0.15, tol_spin_up = 0.20;
   double onset_deg = 1.0;
   bool one_way = false, json = false;
@@ -121,10 +121,17 @@ void run_direction(const Options& o, const std::vector<runfile::RunSummary>& all
     const double wf = cal::common_wall_friction(inputs.runs);
     copt.friction.mu_sat = std::isfinite(wf) ? wf : cal::paper::mu_sat;
     copt.wall_load.route = o.wall_load;
+    copt.wall_velocity = o.wall_velocity;
     const cal::Closures c = cal::fit_closures(inputs, copt);
     if (!c.friction || !c.friction->ok())
       throw RunError("the mu(Fr) fit on " + label(d.train) + " is not usable (" +
                      (c.friction ? cal::status_word(*c.friction) : std::string("no data")) + ")");
+    // Asked for, the saturating V_w must be in the file: the linear line would stand in silently.
+    if (o.wall_velocity == "saturating" && !(c.wall_velocity && c.wall_velocity->ok()))
+      throw RunError("the saturating V_w fit on " + label(d.train) + " is not usable (" +
+                     (c.wall_velocity ? cal::status_word(*c.wall_velocity)
+                                      : std::string("too few runs with V_w")) +
+                     ")");
     cal::write_calibration_file(d.calib_path, c, cal::Provenance::current(d.train_paths));
     calib = cm::read_calibration(d.calib_path);
     d.calib_notes = c.notes;
@@ -233,7 +240,8 @@ std::string fixed(double v, int digits) {
 
 // One Markdown table per direction (also what the terminal shows): errors in %, "!" past target.
 void write_markdown(std::ostream& os, const Options& o, const std::vector<Direction>& ds) {
-  os << "Model " << o.model << ", wall load calibrated " << o.wall_load << "; targets: V_L " << 100 * o.tol_vl << " %, V_b and V_w "
+  os << "Model " << o.model << ", wall load calibrated " << o.wall_load << ", wall velocity "
+     << o.wall_velocity << "; targets: V_L " << 100 * o.tol_vl << " %, V_b and V_w "
      << 100 * o.tol_boundary << " %, v_x(y) RMS " << 100 * o.tol_profile
      << " %, spin-up times t50 and t90 (V_L at 50 and 90 % of steady, from rest) "
      << 100 * o.tol_spin_up
@@ -269,7 +277,8 @@ void write_markdown(std::ostream& os, const Options& o, const std::vector<Direct
 
 std::string write_json(const Options& o, const std::vector<Direction>& ds) {
   cal::Json j;
-  j.begin_object().string("model", o.model).string("wall_load", o.wall_load);
+  j.begin_object().string("model", o.model).string("wall_load", o.wall_load)
+      .string("wall_velocity", o.wall_velocity);
   j.begin_object("targets")
       .number("V_L", o.tol_vl)
       .number("V_b", o.tol_boundary)
@@ -422,6 +431,10 @@ void add_validate_commands(CLI::App& app) {
                 "how the wall-load closure is calibrated: direct, moment or expansion (as "
                 "calibrate closures)")
       ->check(CLI::IsMember({"direct", "moment", "expansion"}));
+  c->add_option("--wall-velocity", o->wall_velocity,
+                "the side-wall velocity closure: linear (default) or saturating (as calibrate "
+                "closures; used by the lumped model)")
+      ->check(CLI::IsMember({"linear", "saturating"}));
   c->add_option("--tol-vl", o->tol_vl, "target for V_L (relative, default 0.10)");
   c->add_option("--tol-boundary", o->tol_boundary, "target for V_b and V_w (default 0.15)");
   c->add_option("--tol-profile", o->tol_profile,

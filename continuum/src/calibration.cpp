@@ -79,6 +79,8 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kTables = {
       "basal_intercept_stderr", "basal_chi2_dof", "basal_n_points", "wall_slope",
       "wall_slope_stderr", "wall_intercept", "wall_intercept_stderr", "wall_chi2_dof",
       "wall_n_points"}},
+    {"wall_velocity",
+     {"form", "r0", "r0_stderr", "f1", "f1_stderr", "covariance", "chi2_dof", "n_points"}},
     {"slip", {"slope", "slope_stderr", "intercept", "intercept_stderr", "chi2_dof", "n_points"}},
     {"wall_load",
      {"form", "phi", "c0", "c0_stderr", "c1", "c1_stderr", "p", "p_stderr", "K", "K_stderr", "a",
@@ -155,7 +157,7 @@ Calibration paper_calibration() {
   c.friction_wall = c.friction_basal;
   c.scaling = {paper::alpha, paper::a, paper::b};
   c.basal_velocity = {paper::boundary_slope, paper::boundary_intercept, paper::alpha};
-  c.wall_velocity = c.basal_velocity;
+  c.wall_velocity.linear = c.basal_velocity;
   c.slip = {paper::slip_slope, paper::slip_intercept};
   c.wall_load = {}; // hydrostatic
   c.notes = {"paper: scaling constants A, B taken swapped (a = " + fmt(paper::a) +
@@ -219,12 +221,26 @@ Calibration read_calibration(const std::string& path) {
     const double alpha = s.number_in("alpha", -5.0, 5.0, "[-5, 5]");
     c.basal_velocity = {s.number_in("basal_slope", 1e-9, 1e9, "(0, 1e9]"),
                         s.number("basal_intercept"), alpha};
-    c.wall_velocity = {s.number_in("wall_slope", 1e-9, 1e9, "(0, 1e9]"), s.number("wall_intercept"),
-                       alpha};
+    c.wall_velocity.linear = {s.number_in("wall_slope", 1e-9, 1e9, "(0, 1e9]"),
+                              s.number("wall_intercept"), alpha};
   } else {
     c.notes.emplace_back("boundary_velocity: absent; paper default V_b = V_w = V_L / H^" +
                          fmt(paper::alpha) + " (slope " + fmt(paper::boundary_slope) +
                          ", intercept " + fmt(paper::boundary_intercept) + ")");
+  }
+
+  // [wall_velocity] names the side-wall velocity's form once; without it the wall line of
+  // [boundary_velocity] (or its default) is used, as before.
+  if (const auto* t = table("wall_velocity")) {
+    Table s{t, path, "wall_velocity"};
+    const auto form = (*t)["form"].value<std::string>();
+    if (!form || *form != "froude_saturating")
+      throw InputError(path + ": [wall_velocity] form = \"" + form.value_or("") +
+                       "\" is not known; allowed: \"froude_saturating\" (the linear form is "
+                       "[boundary_velocity]'s wall_slope, wall_intercept)");
+    c.wall_velocity.form = chute::laws::WallVelocity::Form::froude_saturating;
+    c.wall_velocity.saturating.r0 = s.number_in("r0", 0.0, 1.0, "[0, 1]");
+    c.wall_velocity.saturating.f1 = s.number_in("f1", 1e-9, 1e9, "(0, 1e9]");
   }
 
   if (const auto* t = table("slip")) {

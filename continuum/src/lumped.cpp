@@ -43,7 +43,23 @@ LumpedModel::LumpedModel(const Calibration& c, const Scene& scene)
       v_b_(c.basal_velocity) {
   validate(scene);
   // Only the effects the scene calls for: a periodic width builds no wall terms at all.
-  if (scene.has_walls()) walls_ = WallTerms{c.friction_wall, c.wall_velocity, c.wall_load};
+  if (scene.has_walls())
+    walls_ = WallTerms{c.friction_wall, c.wall_velocity, c.wall_load,
+                       c.wall_velocity.linear.d_dv(scene.holdup)};
+}
+
+// The wall-velocity form was chosen when the file was read; one branch per evaluation.
+double LumpedModel::wall_froude(double v) const noexcept {
+  const WallTerms& w = *walls_;
+  if (w.v_w.form == chute::laws::WallVelocity::Form::froude_saturating)
+    return w.v_w.saturating.froude(v / sqrt_hc_); // docs/calibration.md eq. (V1)
+  return (w.gain_w * v + w.v_w.linear.intercept) / sqrt_hc_;
+}
+double LumpedModel::wall_froude_dv(double v) const noexcept {
+  const WallTerms& w = *walls_;
+  if (w.v_w.form == chute::laws::WallVelocity::Form::froude_saturating)
+    return w.v_w.saturating.d_dfr(v / sqrt_hc_) / sqrt_hc_;
+  return w.gain_w / sqrt_hc_;
 }
 
 namespace {
@@ -63,7 +79,7 @@ double LumpedModel::friction(double v) const noexcept {
   const double fr_b = boundary(v_b_, v_b_.d_dv(h), v) / sqrt_hc_;
   double f = mu_b_(fr_b); // paper sec. 6, eq. (fit), Fr -> 0 safe
   if (walls_) {
-    const double fr_w = boundary(walls_->v_w, walls_->v_w.d_dv(h), v) / sqrt_hc_;
+    const double fr_w = wall_froude(v);
     f += walls_->mu_w(fr_w) * wall_load(walls_->load, h, scene_.width, v / sqrt_hc_);
   }
   return f;
@@ -76,11 +92,10 @@ double LumpedModel::friction_dv(double v) const noexcept {
   // mu(Fr) is flat for Fr < 0 (clamped at mu_min), so its slope there is zero.
   double d = fr_b >= 0.0 ? mu_b_.d_dfr(fr_b) * gb / sqrt_hc_ : 0.0;
   if (walls_) {
-    const double gw = walls_->v_w.d_dv(h);
-    const double fr_w = boundary(walls_->v_w, gw, v) / sqrt_hc_;
+    const double fr_w = wall_froude(v);
     const double fr = v / sqrt_hc_;
     const double lam = wall_load(walls_->load, h, scene_.width, fr);
-    const double dmu = fr_w >= 0.0 ? walls_->mu_w.d_dfr(fr_w) * gw / sqrt_hc_ : 0.0;
+    const double dmu = fr_w >= 0.0 ? walls_->mu_w.d_dfr(fr_w) * wall_froude_dv(v) : 0.0;
     const double dlam =
         walls_->load.c1 == 0.0 ? 0.0 : walls_->load.d_dfr(h, scene_.width, fr) / sqrt_hc_;
     d += dmu * lam + walls_->mu_w(fr_w) * dlam;
@@ -97,8 +112,8 @@ LumpedState LumpedModel::state(double v) const noexcept {
   s.Fr_b = s.V_b / sqrt_hc_;
   s.mu_b = mu_b_(s.Fr_b);
   if (walls_) {
-    s.V_w = boundary(walls_->v_w, walls_->v_w.d_dv(h), v);
-    s.Fr_w = s.V_w / sqrt_hc_;
+    s.Fr_w = wall_froude(v);
+    s.V_w = s.Fr_w * sqrt_hc_;
     s.mu_w = walls_->mu_w(s.Fr_w);
     s.lambda = wall_load(walls_->load, h, scene_.width, s.Fr_L);
   } else {

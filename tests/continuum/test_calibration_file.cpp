@@ -75,8 +75,9 @@ TEST_CASE("calibration file: every table read", "[continuum][calibration][saniti
   CHECK(c.scaling.alpha == 0.25);
   CHECK(c.basal_velocity.slope == 0.9);
   CHECK(c.basal_velocity.intercept == 0.5);
-  CHECK(c.wall_velocity.slope == 1.1);
-  CHECK(c.wall_velocity.intercept == -0.2);
+  CHECK(c.wall_velocity.linear.slope == 1.1);
+  CHECK(c.wall_velocity.form == chute::laws::WallVelocity::Form::linear);
+  CHECK(c.wall_velocity.linear.intercept == -0.2);
   CHECK(c.wall_load.phi == 0.55);
   CHECK(c.wall_load.c0 == 1.2);
   CHECK(c.wall_load.c1 == 0.05);
@@ -227,4 +228,30 @@ TEST_CASE("calibration file: [transverse_stress] picks the viscous closure; old 
                                                                  "form = \"viscous\"\na = 0.5\n"
                                                                  "b = 0.1\nc = 2\n")),
                     Catch::Contains("unknown key 'c'"));
+}
+
+TEST_CASE("calibration file: [wall_velocity] picks the saturating V_w, bad values are named",
+          "[continuum][calibration][wall_velocity][sanitize]") {
+  const std::string head = std::string(kFull) + "[wall_velocity]\nform = \"froude_saturating\"\n";
+  const Calibration c =
+      read_calibration(write_tmp("wv.toml", head + "r0 = 0.35\nf1 = 27.5\nr0_stderr = 0.01\n"));
+  CHECK(c.wall_velocity.form == chute::laws::WallVelocity::Form::froude_saturating);
+  CHECK(c.wall_velocity.saturating.r0 == 0.35);
+  CHECK(c.wall_velocity.saturating.f1 == 27.5);
+  CHECK(c.wall_velocity.linear.slope == 1.1); // the line is still read (and not used for V_w)
+  CHECK(read_calibration(write_tmp("nowv.toml", kFull)).wall_velocity.form ==
+        chute::laws::WallVelocity::Form::linear);
+  CHECK_THROWS_WITH(read_calibration(write_tmp("wv_r0.toml", head + "r0 = 1.5\nf1 = 20\n")),
+                    Catch::Contains("wv_r0.toml") && Catch::Contains("[wall_velocity] r0") &&
+                        Catch::Contains("1.5") && Catch::Contains("[0, 1]"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("wv_f1.toml", head + "r0 = 0.3\nf1 = -2\n")),
+                    Catch::Contains("[wall_velocity] f1") && Catch::Contains("-2"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("wv_miss.toml", head + "r0 = 0.3\n")),
+                    Catch::Contains("[wall_velocity] has no 'f1'"));
+  CHECK_THROWS_WITH(
+      read_calibration(write_tmp("wv_form.toml", std::string(kFull) +
+                                                     "[wall_velocity]\nform = \"cubic\"\n")),
+      Catch::Contains("cubic") && Catch::Contains("froude_saturating"));
+  CHECK_THROWS_WITH(read_calibration(write_tmp("wv_key.toml", head + "r0 = 0.3\nf1 = 2\nF1 = 2\n")),
+                    Catch::Contains("unknown key 'F1'"));
 }

@@ -199,3 +199,40 @@ TEST_CASE("SUNDIALS failures are reported with their flag names", "[continuum][l
   CHECK_THROWS_WITH(predict_lumped(c, {6.0, rad(25.0), 68.0}, o),
                     Catch::Contains("CVodeSStolerances") && Catch::Contains("CV_ILL_INPUT"));
 }
+
+TEST_CASE("saturating side-wall velocity: hand values, the lumped model's V_w and Jacobian",
+          "[continuum][lumped][wall_velocity]") {
+  // (V1) with r0 = 0.4, F1 = 20 at Fr_L = 10: s = 100/500 = 0.2, Fr_w = 10 (0.4 + 0.6 * 0.2)
+  // = 5.2; d Fr_w/d Fr_L = 0.4 + 0.6 (10^4 + 3 * 100 * 400)/500^2 = 0.4 + 0.6 * 0.52 = 0.712.
+  const chute::laws::SaturatingWallVelocity law{0.4, 20.0};
+  CHECK_THAT(law.froude(10.0), WithinRel(5.2, 1e-14));
+  CHECK_THAT(law.d_dfr(10.0), WithinRel(0.712, 1e-14));
+  CHECK_THAT(law.froude(-10.0), WithinRel(-5.2, 1e-14)); // odd in Fr_L
+  CHECK(law.froude(0.0) == 0.0);
+  CHECK_THAT(law.froude(1e6) / 1e6, WithinAbs(1.0, 1e-6)); // the core's slip at high Fr
+  // parameter derivatives (the fit's Jacobian): d/dr0 = Fr_L (1 - s) = 8,
+  // d/dF1 = -2 (1 - r0) Fr_L^3 F1 / (Fr_L^2 + F1^2)^2 = -2 * 0.6 * 1000 * 20 / 250000 = -0.096
+  CHECK_THAT(law.d_dr0(10.0), WithinRel(8.0, 1e-14));
+  CHECK_THAT(law.d_df1(10.0), WithinRel(-0.096, 1e-14));
+
+  Calibration c = paper_calibration();
+  c.wall_velocity.form = chute::laws::WallVelocity::Form::froude_saturating;
+  c.wall_velocity.saturating = law;
+  c.wall_load.c1 = 0.02;
+  c.wall_load.p = 1.5;
+  const double h = 6.0, th = rad(35.0), sq = std::sqrt(h * std::cos(th));
+  const LumpedModel m(c, {h, th, 68.0});
+  const LumpedState s = m.state(10.0 * sq); // Fr_L = 10
+  CHECK_THAT(s.Fr_w, WithinRel(5.2, 1e-13));
+  CHECK_THAT(s.V_w, WithinRel(5.2 * sq, 1e-13));
+  CHECK_THAT(c.wall_velocity(10.0 * sq, h, th), WithinRel(5.2 * sq, 1e-13));
+  for (double v : {0.7, 5.0, 20.0, 80.0, 300.0}) {
+    const double dv = 1e-6 * v;
+    const double fd = (m.rhs(v + dv) - m.rhs(v - dv)) / (2 * dv);
+    CHECK_THAT(m.rhs_dv(v), WithinRel(fd, 1e-6));
+  }
+  const Prediction p = predict_lumped(c, {h, th, 68.0});
+  REQUIRE(p.status == Status::steady);
+  CHECK_THAT(p.Fr_w, WithinRel(law.froude(p.V_L / sq), 1e-12));
+  CHECK(std::abs(p.balance_residual) <= 1e-8);
+}

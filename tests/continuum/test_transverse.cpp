@@ -176,7 +176,7 @@ TEST_CASE("transverse reduces to the lumped model in the plug limit", "[continuu
   c.rheology.mu_2 = 3.0;
   c.rheology.shear_rate_reg = 1e-5;
   c.basal_velocity.alpha = 0.0;
-  c.wall_velocity.alpha = 0.0;
+  c.wall_velocity.linear.alpha = 0.0;
   const Scene s{6.0, rad(26.0), 68.0};
   const Prediction l = predict_lumped(c, s);
   const Prediction t = predict_transverse(c, s);

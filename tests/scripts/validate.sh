@@ -18,7 +18,7 @@ check() { # check NAME EXPECTED_RC CMD... ; stdout+stderr in $out
 contains() { if [[ "$out" != *"$1"* ]]; then echo "FAIL: output lacks '$1': $out"; fail=1; fi; }
 
 "$chute" predict --calib paper --holdup-grid 4:6:2 --angle-grid-deg 18:26:5 --json > grid.json || exit 1
-$py - grid.json runs <<'PY' || exit 1
+cat > write_runs.py <<'PY'
 import json, os, sys
 import h5py, numpy as np
 grid = json.load(open(sys.argv[1])); out = sys.argv[2]; os.makedirs(out)
@@ -40,6 +40,7 @@ for p in grid["points"]:
         n += 1
 print("wrote", n)
 PY
+$py write_runs.py grid.json runs || exit 1
 
 check "both ways, known truth" 0 "$chute" validate runs/*.h5 --train-holdups 4 -o out
 contains "Trained on H4 (5 runs), predicting H6"; contains "Trained on H6 (5 runs), predicting H4"
@@ -62,6 +63,24 @@ assert worst < 5e-3, worst
 print("ok   held-out worst relative error %.2e" % worst)
 PY
 
+# The saturating side-wall velocity (docs/calibration.md, eq. (V1)) as truth: refitted on
+# either holdup with --wall-velocity saturating, it predicts the other to rounding.
+printf 'format = "chute-calibration"\nformat_version = 1\n[wall_velocity]\nform = "froude_saturating"\nr0 = 0.35\nf1 = 12.0\n' > sat.toml
+"$chute" predict --calib sat.toml --holdup-grid 4:6:2 --angle-grid-deg 18:26:5 --json > grid_sat.json || exit 1
+$py write_runs.py grid_sat.json runs_sat > /dev/null || exit 1
+check "saturating V_w, known truth" 0 "$chute" validate runs_sat/*.h5 --train-holdups 4 -o out_sat --wall-velocity saturating
+grep -q 'form = "froude_saturating"' out_sat/calibration_train_H6.toml ||
+  { echo "FAIL: no [wall_velocity] in the calibration file"; fail=1; }
+$py - out_sat/validate.json out/validate.json <<'PY' || fail=1
+import json, sys
+v, lin = (json.load(open(f)) for f in sys.argv[1:])
+assert v["wall_velocity"] == "saturating" and lin["wall_velocity"] == "linear"
+worst = max(r["metrics"][k]["rel_error"] for s in v["splits"] for r in s["runs"]
+            for k in ("V_L", "V_b", "V_w", "mu_w", "lambda"))
+assert worst < 5e-3, worst
+print("ok   saturating V_w: held-out worst relative error %.2e" % worst)
+PY
+check "saturating V_w, the linear line cannot stand in" 1 "$chute" validate runs_sat/*.h5 --train-holdups 4 -o out_lin
 $py - runs/H6_theta22.h5 <<'PY'
 import sys, h5py
 with h5py.File(sys.argv[1], "r+") as f:

@@ -110,6 +110,14 @@ FitResult fit_line_gsl(const std::vector<double>& x, const std::vector<double>& 
 /// V_b (or V_w) against V_L / H^alpha (paper, eq. vbw_eq). Runs without the keys are skipped.
 FitResult fit_boundary_velocity(const std::vector<runfile::RunSummary>& runs, Boundary which,
                                 double alpha, std::vector<SkippedInput>& skipped);
+/// The saturating side-wall law Fr_w = Fr_L (r0 + (1 - r0) Fr_L^2 / (Fr_L^2 + F1^2))
+/// (closures.hpp SaturatingWallVelocity, docs/calibration.md eq. (V1)), GSL weighted least
+/// squares on Fr_w = V_w / sqrt(g H cos theta) with V_w's errors; F1 fitted as ln F1 (F1 > 0).
+/// Parameters r0, f1. Runs without V_w (positive V_w_stderr), V_L > 0 or holdup are skipped;
+/// throws InputError with fewer than 3 usable runs.
+FitResult fit_wall_velocity_saturating(const std::vector<runfile::RunSummary>& runs,
+                                       std::vector<SkippedInput>& skipped,
+                                       const FitOptions& options = {});
 /// Fr_b against g_b / sqrt(T_b) (paper, sec. 6: the slip law of chute/laws/paper.hpp), only points
 /// with Fr_b >= min_fr (the paper: the correlation fails below Fr ~ 2, dense flows).
 FitResult fit_slip(const std::vector<runfile::RunSummary>& runs, double min_fr,
@@ -173,6 +181,9 @@ struct ClosureOptions {
   FrictionOptions friction;
   double slip_min_fr = 2.0;
   WallLoadOptions wall_load;
+  /// linear: V_w from the [boundary_velocity] line only (the default); saturating: also fit
+  /// (V1) and write it as [wall_velocity], which the model then uses for V_w.
+  std::string wall_velocity = "linear";
 };
 /// Everything the reduced model needs. A fit with no data is absent (and listed in `notes`); a
 /// fit with data that fails is present with ok() == false.
@@ -181,6 +192,7 @@ struct Closures {
   std::optional<CollapseTest> collapse;
   std::optional<FitResult> scaling, boundary_basal, boundary_wall, slip, wall_load;
   std::optional<FitResult> transverse_viscosity; ///< [transverse_stress] form "viscous"
+  std::optional<FitResult> wall_velocity; ///< (V1), [wall_velocity]; only with "saturating"
   double alpha_used = paper::alpha; ///< exponent of V_L/H^alpha in the boundary-velocity fits
   std::vector<std::string> notes;
   std::vector<SkippedInput> skipped;

@@ -50,7 +50,7 @@ struct Calibration {
   chute::laws::WallFriction friction_wall;
   chute::laws::ScalingLaw scaling; // the paper's V_L law: a reference, not a model input
   chute::laws::BoundaryVelocity basal_velocity;
-  chute::laws::BoundaryVelocity wall_velocity;
+  chute::laws::WallVelocity wall_velocity; // linear ([boundary_velocity]) or [wall_velocity]
   SlipLaw slip;
   chute::laws::WallLoad wall_load;
   Rheology rheology;

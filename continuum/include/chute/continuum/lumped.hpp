@@ -5,7 +5,8 @@
 ///
 /// Per unit length, the momentum balance of the whole flowing layer is (units D = m = g = 1)
 ///   dV/dt = cos(theta) [ tan(theta) - mu_b(Fr_b) - mu_w(Fr_w) lambda(Fr) ]              (1)
-/// with V = V_L, V_b = BoundaryVelocity_b(V, H), V_w = BoundaryVelocity_w(V, H),
+/// with V = V_L, V_b = BoundaryVelocity_b(V, H), V_w = WallVelocity(V, H, theta) (the linear
+/// law or the saturating Froude law, docs/calibration.md eq. (V1)),
 /// Fr_x = V_x / sqrt(H cos(theta)) (paper, sec. 6) and lambda = WallLoad(H, W, Fr_L). Its steady
 /// state is the DEM balance tan(theta) = mu_b + mu_w lambda. Without side walls the wall terms are
 /// dropped (and never built): dV/dt = cos(theta) [tan(theta) - mu_b(Fr_b)].
@@ -43,14 +44,17 @@ public:
 private:
   struct WallTerms { // exists only for a scene with side walls
     chute::laws::WallFriction mu_w;
-    chute::laws::BoundaryVelocity v_w;
+    chute::laws::WallVelocity v_w;
     chute::laws::WallLoad load;
+    double gain_w; // the linear law's slope / H^alpha, constant along a prediction
   };
   Scene scene_;
   double cos_, tan_, sqrt_hc_;
   chute::laws::WallFriction mu_b_;
   chute::laws::BoundaryVelocity v_b_;
   std::optional<WallTerms> walls_;
+  double wall_froude(double v) const noexcept;    // Fr_w(V)
+  double wall_froude_dv(double v) const noexcept; // d Fr_w / dV
 };
 
 /// Where the algebraic balance has its first root from rest (V = 0 upward):

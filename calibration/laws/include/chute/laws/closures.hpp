@@ -78,6 +78,54 @@ struct BoundaryVelocity {
   double d_dv(double holdup) const noexcept { return slope / std::pow(holdup, alpha); }
 };
 
+/// Side-wall velocity in Froude variables, the saturating form (docs/calibration.md, eq. (V1)):
+///   Fr_w = Fr_L (r0 + (1 - r0) Fr_L^2 / (Fr_L^2 + F1^2)),  Fr = V / sqrt(g H cos(theta)).
+/// The wall layer slips at r0 times the core's Froude number in dense flow and at the core's
+/// (ratio 1) once the flow has expanded, Fr_L >> F1. Odd in Fr_L; F1 enters squared.
+struct SaturatingWallVelocity {
+  double r0 = 0.35;
+  double f1 = 30.0;
+  /// s = Fr_L^2 / (Fr_L^2 + F1^2) in [0, 1): Fr_w = Fr_L (r0 + (1 - r0) s).
+  double saturation(double fr_l) const noexcept {
+    const double x2 = fr_l * fr_l;
+    return x2 / (x2 + f1 * f1);
+  }
+  double froude(double fr_l) const noexcept {
+    return fr_l * (r0 + (1.0 - r0) * saturation(fr_l)); // (V1)
+  }
+  /// d Fr_w / d Fr_L = r0 + (1 - r0) (Fr_L^4 + 3 Fr_L^2 F1^2) / (Fr_L^2 + F1^2)^2.
+  double d_dfr(double fr_l) const noexcept {
+    const double x2 = fr_l * fr_l, f2 = f1 * f1, q = x2 + f2;
+    return r0 + (1.0 - r0) * (x2 * x2 + 3.0 * x2 * f2) / (q * q);
+  }
+  /// Partial derivatives with respect to the parameters (analytic Jacobians of the fit).
+  double d_dr0(double fr_l) const noexcept { return fr_l * (1.0 - saturation(fr_l)); }
+  double d_df1(double fr_l) const noexcept {
+    const double x2 = fr_l * fr_l, q = x2 + f1 * f1;
+    return -2.0 * (1.0 - r0) * fr_l * x2 * f1 / (q * q);
+  }
+};
+
+/// The side-wall velocity closure: the linear law V_w = slope V_L / H^alpha + intercept (the
+/// default, [boundary_velocity]) or the saturating Froude law (V1) ([wall_velocity] form =
+/// "froude_saturating"). The form is chosen once, when the calibration file is read.
+struct WallVelocity {
+  enum class Form { linear, froude_saturating };
+  Form form = Form::linear;
+  BoundaryVelocity linear;
+  SaturatingWallVelocity saturating;
+  /// V_w at V_L for holdup H and angle theta.
+  double operator()(double mean_velocity, double holdup, double theta) const noexcept {
+    if (form == Form::linear) return linear(mean_velocity, holdup);
+    const double s = std::sqrt(holdup * std::cos(theta));
+    return s * saturating.froude(mean_velocity / s);
+  }
+};
+/// The name the calibration file gives the form ([wall_velocity] form).
+inline const char* to_string(WallVelocity::Form f) noexcept {
+  return f == WallVelocity::Form::linear ? "linear" : "froude_saturating";
+}
+
 /// Side-wall load ratio lambda = F_y,walls / (M g cos(theta)).
 /// Hydrostatic value lambda_h = H / (phi W) (an isotropic column of height H/phi against both
 /// walls). The agitated flows load the walls more; the calibrated form is
