@@ -6,3 +6,7 @@ add_test(NAME "lammps: export, run on 1 and 2 ranks, import, agree"
                  ${MPIEXEC_EXECUTABLE})
 set_tests_properties("lammps: export, run on 1 and 2 ranks, import, agree" PROPERTIES
                      LABELS "dem;lammps;cli" TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME "lammps: elastic energy of imported runs, closed forms"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/lammps_elastic.sh $<TARGET_FILE:chute>)
+set_tests_properties("lammps: elastic energy of imported runs, closed forms" PROPERTIES
+                     LABELS "dem;lammps;cli" TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -44,9 +44,10 @@ std::string read_all(const fs::path& p, const char* what) {
   return os.str();
 }
 
-/// The pair contacts and the largest overlap of a frame, as chute's force loop counts them
-/// (pairs closer than r_i + r_j, walls closer than r): a cell list over the dumped positions.
-void count_contacts(const Particles& p, const Scene& s, StepTally& t) {
+/// The pair contacts, the largest overlap and the normal springs' energy k_n delta^2/2
+/// (normal_spring_dashpot.hpp) of a frame, as chute's force loop counts them (pairs closer than
+/// r_i + r_j, walls closer than r): a cell list over the dumped positions.
+void count_contacts(const Particles& p, const Scene& s, const DerivedContacts& k, StepTally& t) {
   const std::size_t n = p.size();
   double rmax = 0, zmax = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -69,7 +70,11 @@ void count_contacts(const Particles& p, const Scene& s, StepTally& t) {
     cells[index(a, b, c)].push_back(static_cast<std::uint32_t>(i));
   }
   std::size_t pairs = 0;
-  double worst = t.max_overlap;
+  double worst = t.max_overlap, elastic = 0;
+  auto wall = [&](double delta) {
+    if (delta > 0) elastic += 0.5 * k.wall.kn * delta * delta;
+    worst = std::max(worst, delta);
+  };
   std::vector<std::size_t> seen; // neighbour cells once each (few cells across a period)
   for (std::size_t i = 0; i < n; ++i) {
     seen.clear();
@@ -96,17 +101,20 @@ void count_contacts(const Particles& p, const Scene& s, StepTally& t) {
             const double d2 = d.x * d.x + d.y * d.y + d.z * d.z;
             if (d2 < rs * rs) {
               ++pairs;
-              worst = std::max(worst, rs - std::sqrt(d2));
+              const double delta = rs - std::sqrt(d2);
+              elastic += 0.5 * k.grain.kn * delta * delta;
+              worst = std::max(worst, delta);
             }
           }
         }
       }
     }
-    worst = std::max(worst, p.r[i] - p.x[i].z);
-    if (!s.periodic_y) worst = std::max({worst, p.r[i] - p.x[i].y, p.r[i] - (W - p.x[i].y)});
+    wall(p.r[i] - p.x[i].z);
+    if (!s.periodic_y) wall(p.r[i] - p.x[i].y), wall(p.r[i] - (W - p.x[i].y));
   }
   t.pair_contacts = pairs;
   t.max_overlap = worst;
+  t.elastic_energy += elastic;
 }
 
 /// A LAMMPS text dump (custom or local), read line by line, each problem naming file and line.
@@ -202,9 +210,45 @@ public:
   DumpReplay(fs::path dump, fs::path pairs, const Scene& scene,
              std::vector<std::pair<std::string, std::string>> prov, std::string engine,
              double wall_seconds, std::int64_t id_offset)
-      : grains_(std::move(dump)), scene_(scene), prov_(std::move(prov)), engine_(std::move(engine)),
-        wall_(wall_seconds), id_offset_(id_offset) {
+      : grains_(std::move(dump)), scene_(scene), k_(derive_contacts(scene)),
+        prov_(std::move(prov)), engine_(std::move(engine)), wall_(wall_seconds),
+        id_offset_(id_offset) {
     if (!pairs.empty()) pairs_.emplace(std::move(pairs));
+    prov_.emplace_back("elastic_energy_includes", elastic_energy_includes());
+  }
+
+  // A tangential spring is known from a dumped force only where the force is the spring's
+  // alone: F_t = -k_t xi - m_eff gamma_t v_t with gamma_t = 0 (the dashpot's v_t is not dumped).
+  // Walls: fix wall/gran dumps the force the step applied, after the Coulomb reset of the spring
+  // (tangential_spring_coulomb.hpp: -k_t xi = F_t then too), so every wall spring is known.
+  // Pairs: compute pair/local re-evaluates the force from the stored spring with the
+  // end-of-step velocities and caps it at mu |F_n| without resetting the spring: below the cap
+  // the dumped F_t is -k_t xi, at the cap only a lower bound of it.
+  bool wall_springs_known() const { return k_.wall.gamma_t == 0.0 && k_.wall.kt > 0.0; }
+  bool pair_springs_known() const {
+    return pairs_.has_value() && k_.grain.gamma_t == 0.0 && k_.grain.kt > 0.0;
+  }
+  std::string elastic_energy_includes() const override {
+    std::string s = "the normal springs k_n delta^2/2 of every pair and wall contact (delta from the "
+                    "dumped positions); ";
+    s += wall_springs_known()
+             ? "the tangential springs of every wall contact, |F_t|^2/(2 k_t) of fix wall/gran's "
+               "applied force (gamma_t = 0: F_t = -k_t xi); "
+             : "not the wall contacts' tangential springs (wall gamma_t != 0: the force is not the "
+               "spring's alone); ";
+    s += pair_springs_known()
+             ? "the tangential springs of the pair contacts, |F_t|^2/(2 k_t) of compute "
+               "pair/local's force: exact below the Coulomb cap; at the cap (pair/local caps the "
+               "force with the end-of-step velocities, not the spring) the lower bound "
+               "(mu |F_n|)^2/(2 k_t), the step having capped the spring at mu |F_n| with the "
+               "half-step ones"
+             : pairs_ ? "not the pair contacts' tangential springs (grain gamma_t != 0: the "
+                        "force is not the spring's alone)"
+                      : "not the pair contacts' tangential springs (no pairs.dump: the scene has "
+                        "no \"fields\")";
+    return s + ". Per row, /observables/elastic_energy_inexact_contacts counts the contacts whose "
+               "tangential spring is at the bound or left out, elastic_energy_inexact_part is "
+               "their part of the number.";
   }
 
   bool next(ReplayFrame& f) override {
@@ -215,7 +259,7 @@ public:
     columns();
     f.grains = Particles{};
     f.tally = StepTally{};
-    f.tally.elastic_energy = kNaN; // LAMMPS's springs are not dumped
+    f.tally.elastic_energy = 0; // what the dumps hold of it (elastic_energy_includes)
     f.records.clear();
     f.has_records = pairs_.has_value();
     std::vector<double> v;
@@ -235,6 +279,14 @@ public:
         if (v[q[0]] == 0.0) continue;
         const Vec3 on_grain{v[q[1]], v[q[2]], v[q[3]]};
         ++f.tally.wall_contacts;
+        if (wall_springs_known()) {
+          // The normal is z at the base, y at a side wall: F_t is the force's other two parts.
+          const double ft2 = w == 0 ? on_grain.x * on_grain.x + on_grain.y * on_grain.y
+                                    : on_grain.x * on_grain.x + on_grain.z * on_grain.z;
+          f.tally.elastic_energy += ft2 / (2.0 * k_.wall.kt);
+        } else {
+          ++f.tally.springs_inexact;
+        }
         f.tally.wall_force[w] -= on_grain; // on the wall: the reaction
         if (f.has_records)
           f.records.push_back({static_cast<std::uint32_t>(p.size() - 1),
@@ -244,8 +296,9 @@ public:
                                on_grain});
       }
     }
-    count_contacts(p, scene_, f.tally);
+    count_contacts(p, scene_, k_, f.tally);
     if (pairs_) read_pairs(f);
+    if (!pair_springs_known()) f.tally.springs_inexact += f.tally.pair_contacts;
     return true;
   }
   std::vector<std::pair<std::string, std::string>> provenance() const override { return prov_; }
@@ -311,12 +364,24 @@ private:
                            p.x[i],
                            xj,
                            {v[q[2]] + v[q[5]], v[q[3]] + v[q[6]], v[q[4]] + v[q[7]]}});
+      if (!pair_springs_known()) continue;
+      // Below the cap (a margin of 1e-12 for the roundoff of the two norms) the spring is
+      // -F_t / k_t exactly. At it the dumped |F_t| = mu |F_n| with the end-of-step F_n, a lower
+      // bound of |k_t xi|, which the step capped at mu |F_n| with the half-step velocities:
+      // taken at the bound, its share of the energy given apart.
+      const double ft2 = v[q[5]] * v[q[5]] + v[q[6]] * v[q[6]] + v[q[7]] * v[q[7]];
+      const double fn2 = v[q[2]] * v[q[2]] + v[q[3]] * v[q[3]] + v[q[4]] * v[q[4]];
+      const double cap = k_.grain.mu * (1.0 - 1e-12);
+      const double spring = ft2 / (2.0 * k_.grain.kt);
+      f.tally.elastic_energy += spring;
+      if (!(ft2 < cap * cap * fn2)) ++f.tally.springs_inexact, f.tally.elastic_inexact += spring;
     }
   }
 
   DumpText grains_;
   std::optional<DumpText> pairs_;
   const Scene& scene_;
+  DerivedContacts k_;
   std::vector<std::pair<std::string, std::string>> prov_;
   std::string engine_;
   double wall_;
@@ -401,10 +466,10 @@ RunOutcome import_lammps(const std::string& dir_name, const std::string& output,
       {"scene_origin", m.at_path("export.scene_origin").value_or<std::string>("")},
       {"accepted_differences", accepted},
       {"not_from_engine",
-       "observables/elastic_energy is NaN (LAMMPS's springs are not dumped); pair contacts and "
-       "the largest overlap are counted by chute from the dumped positions; wall forces, wall "
-       "contacts and the contact forces of the stress are LAMMPS's (fix wall/gran contacts, "
-       "compute pair/local: its dashpot term with end-of-step velocities)"}};
+       "pair contacts, the largest overlap and observables/elastic_energy are computed by chute "
+       "from the dumped positions and forces (what it holds: elastic_energy_includes); wall "
+       "forces, wall contacts and the contact forces of the stress are LAMMPS's (fix wall/gran "
+       "contacts, compute pair/local: its dashpot term with end-of-step velocities)"}};
   const std::string pairs = m.at_path("files.pairs").value_or<std::string>("");
   DumpReplay replay(dir / lammps::kDump, pairs.empty() ? fs::path() : dir / pairs, scene,
                     std::move(prov), engine, wall, m.at_path("export.id_offset").value_or(0LL));

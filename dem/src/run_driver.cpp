@@ -205,6 +205,20 @@ void Driver::write_observables(hid_t f) const {
   scalar("kinetic_energy_rotational", [](const SeriesRow& r) { return r.ek_rot; });
   scalar("kinetic_energy", [](const SeriesRow& r) { return r.ek_trans + r.ek_rot; });
   scalar("elastic_energy", [](const SeriesRow& r) { return r.elastic; });
+  {
+    // Which springs the number holds: all of them, exactly, when chute stepped; a replay says
+    // (and gives, per row, the contacts whose tangential spring it does not hold exactly and
+    // their part of the number).
+    const std::string part = opt_.replay ? opt_.replay->elastic_energy_includes() : std::string();
+    h5::Handle g = h5::open_group(obs.id(), "elastic_energy");
+    h5::attr(g.id(), "includes",
+             part.empty() ? std::string("every spring: normal and tangential, pairs and walls")
+                          : part);
+  }
+  if (opt_.replay) {
+    scalar("elastic_energy_inexact_contacts", [](const SeriesRow& r) { return r.springs_inexact; });
+    scalar("elastic_energy_inexact_part", [](const SeriesRow& r) { return r.elastic_inexact; });
+  }
   scalar("pair_contacts", [](const SeriesRow& r) { return r.pair_contacts; });
   scalar("wall_contacts", [](const SeriesRow& r) { return r.wall_contacts; });
   scalar("contacts", [](const SeriesRow& r) { return r.pair_contacts + r.wall_contacts; });

@@ -38,9 +38,9 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct SeriesRow {
   std::uint64_t step = 0;
   double time = 0, v_l = 0, ek_trans = 0, ek_rot = 0, elastic = 0;
-  std::int64_t pair_contacts = 0, wall_contacts = 0;
+  std::int64_t pair_contacts = 0, wall_contacts = 0, springs_inexact = 0;
   std::array<Vec3, 3> force{};
-  double mean_height = 0, max_overlap = 0;
+  double mean_height = 0, max_overlap = 0, elastic_inexact = 0;
 };
 
 struct Snapshot {

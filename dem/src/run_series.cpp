@@ -16,6 +16,8 @@ SeriesRow Driver::measure(const StepTally& t) const {
   r.ek_trans = sim_->kinetic_translational();
   r.ek_rot = sim_->kinetic_rotational();
   r.elastic = t.elastic_energy;
+  r.springs_inexact = static_cast<std::int64_t>(t.springs_inexact);
+  r.elastic_inexact = t.elastic_inexact;
   r.pair_contacts = static_cast<std::int64_t>(t.pair_contacts);
   r.wall_contacts = static_cast<std::int64_t>(t.wall_contacts);
   r.force = t.wall_force;

@@ -8,6 +8,9 @@ Compares, over the whole (short, still deterministic) run:
                     0.1 sqrt(gD), which is 1 % of the speed reached)
   wall forces       each wall's force series, |F_a - F_b| / max(|F_a|, |F_b|) at each time (0
                     when no grain touches the wall in either run)
+  elastic energy    the series, |a - b| / max(|a|, |b|) (0 when both are 0); the imported
+                    one holds the tangential springs of the pairs at their Coulomb cap at a
+                    lower bound (/observables/elastic_energy@includes), reported apart
   fields            each /fields map common to both, max |a - b| / max |a| over the finite
                     cells; the cells that are NaN (no grains) must be the same in both. Maps
                     that are ratios to the density (velocities, temperatures, vorticity) are
@@ -49,7 +52,16 @@ def main():
             scale = np.maximum(np.linalg.norm(fa, axis=1), np.linalg.norm(fb, axis=1))
             diff = np.linalg.norm(fa - fb, axis=1)
             worst[w] = float(np.max(np.where(scale > 0, diff / np.where(scale > 0, scale, 1), 0)))
+        ea, eb = series(a, "elastic_energy")[1], series(b, "elastic_energy")[1]
+        if not (np.isfinite(ea).all() and np.isfinite(eb).all()):
+            sys.exit("elastic_energy is not finite in both files")
+        escale = np.maximum(np.abs(ea), np.abs(eb))
+        worst["elastic_energy"] = float(
+            np.max(np.where(escale > 0, np.abs(ea - eb) / np.where(escale > 0, escale, 1), 0)))
         info = {}  # reported, not judged: one contact more is 1/N, a count not a mean
+        if "elastic_energy_inexact_part" in b["observables"]:
+            part = series(b, "elastic_energy_inexact_part")[1]
+            info["elastic_energy at a bound"] = float(np.max(part / np.where(eb > 0, eb, 1)))
         for name in ("wall_contacts", "pair_contacts"):
             ca, cb = series(a, name)[1], series(b, name)[1]
             info[name] = float(np.max(np.abs(ca - cb) / np.maximum(ca, 1)))
@@ -80,7 +92,8 @@ def main():
         if v > tol:
             bad.append(k)
     for k, v in info.items():
-        print(f"{label}: {k:28s} max relative difference {v:.3e}  (not judged)")
+        what = "largest share" if k.startswith("elastic") else "max relative difference"
+        print(f"{label}: {k:28s} {what} {v:.3e}  (not judged)")
     print(f"{label}: fields only in chute's run (not imported): {', '.join(missing) or 'none'}")
     if bad:
         print(f"{label}: beyond {tol}: {', '.join(bad)}")

@@ -49,6 +49,9 @@ public:
   virtual std::string engine() const = 0;
   /// Stepping wall time the engine reported (seconds; NaN when unknown).
   virtual double wall_seconds() const = 0;
+  /// Which springs the frames' elastic energy holds (/observables/elastic_energy@includes);
+  /// empty: every one, as chute's own steps.
+  virtual std::string elastic_energy_includes() const { return {}; }
 };
 
 struct RunOptions {

@@ -25,6 +25,11 @@ struct StepTally {
   std::size_t pair_contacts = 0, wall_contacts = 0;
   double max_overlap = 0;    ///< largest overlap [D], pairs and walls
   double elastic_energy = 0; ///< normal + tangential springs
+  /// Contacts whose tangential spring is not exact in elastic_energy, and their share of it:
+  /// 0 for chute's own steps; an imported run's frames may not hold every spring exactly
+  /// (lammps_import.cpp: taken at a bound, or left out).
+  std::size_t springs_inexact = 0;
+  double elastic_inexact = 0;
   double dissipated = 0;     ///< energy dissipated in this step (dashpots + slip)
 };
 
