@@ -10,3 +10,8 @@ add_test(NAME "lammps: elastic energy of imported runs, closed forms"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/lammps_elastic.sh $<TARGET_FILE:chute>)
 set_tests_properties("lammps: elastic energy of imported runs, closed forms" PROPERTIES
                      LABELS "dem;lammps;cli" TIMEOUT 300 SKIP_RETURN_CODE 77)
+add_test(NAME "lammps: points of an MPI sweep run lmp alone; nested mpirun refused"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/lammps_nested_mpi.sh $<TARGET_FILE:chute>
+                 ${MPIEXEC_EXECUTABLE})
+set_tests_properties("lammps: points of an MPI sweep run lmp alone; nested mpirun refused"
+                     PROPERTIES LABELS "dem;lammps;sweep" TIMEOUT 600 SKIP_RETURN_CODE 77)

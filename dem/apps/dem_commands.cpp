@@ -330,6 +330,16 @@ void add_run_lammps(CLI::App& dem) {
   c->callback([o] {
     if (o->ranks < 1)
       throw InputError(out_of_range_message("--ranks", std::to_string(o->ranks), ">= 1"));
+    // Under an MPI launcher (a rank of an MPI sweep): mpirun cannot be nested, and lmp would
+    // take the job's variables for its own and try to join it. One rank runs lmp alone with the
+    // job's variables removed (a singleton); more are refused.
+    const std::string mpi = process::mpi_launch_variable();
+    if (!mpi.empty() && o->ranks > 1)
+      throw InputError("--ranks " + std::to_string(o->ranks) + ": this process runs under an MPI "
+                       "launcher (" + mpi + ") and would start mpirun -np " +
+                       std::to_string(o->ranks) + " inside that MPI job (nested mpirun), which "
+                       "OpenMPI does not allow. Run it outside mpirun (a sweep: chute sweep run "
+                       "GRID --workers N) or with --ranks 1 (lmp alone)");
     if (std::filesystem::exists(o->out) && !o->overwrite)
       throw InputError("output file '" + o->out + "' exists; replace it with --overwrite");
     const dem::Scene s = scene_from(o->scene, o->sets);
@@ -342,6 +352,7 @@ void add_run_lammps(CLI::App& dem) {
       throw InputError("--lmp " + o->lmp + ": not found on PATH (Debian: apt-get install lammps)");
     if (o->ranks > 1 && mpirun.empty())
       throw InputError("--mpirun " + o->mpirun + ": not found on PATH");
+
     const std::vector<std::string> lmp_args = {"-in",        "in.chute.lmp", "-log",
                                                "log.lammps", "-screen",      "none"};
     if (o->ranks > 1) {
@@ -354,7 +365,7 @@ void add_run_lammps(CLI::App& dem) {
       cmd.argv = {lmp};
     }
     cmd.argv.insert(cmd.argv.end(), lmp_args.begin(), lmp_args.end());
-    cmd.env = process::environment();
+    cmd.env = mpi.empty() ? process::environment() : process::without_mpi_job(process::environment());
     cmd.env.push_back("OMP_NUM_THREADS=1");
     cmd.dir = work;
     cmd.out = "lammps.out";

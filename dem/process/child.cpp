@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <climits>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 
 extern char** environ;
@@ -26,6 +27,20 @@ std::vector<std::string> environment() {
   std::vector<std::string> env;
   for (char** e = environ; e && *e; ++e) env.emplace_back(*e);
   return env;
+}
+
+std::string mpi_launch_variable() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (const char* value = std::getenv(v)) return std::string(v) + "=" + value;
+  return {};
+}
+
+std::vector<std::string> without_mpi_job(const std::vector<std::string>& env) {
+  std::vector<std::string> out;
+  for (const auto& e : env)
+    if (e.rfind("OMPI_", 0) != 0 && e.rfind("PMIX_", 0) != 0 && e.rfind("PMI_", 0) != 0)
+      out.push_back(e);
+  return out;
 }
 
 pid_t spawn(const Command& c, std::string& why) {

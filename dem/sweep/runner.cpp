@@ -60,11 +60,7 @@ const char* signal_name(int s) {
 }
 
 /// Started by mpirun/mpiexec (OpenMPI, MPICH) or srun with PMI/PMIx.
-bool launched_by_mpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
-    if (std::getenv(v)) return true;
-  return false;
-}
+bool launched_by_mpi() { return !process::mpi_launch_variable().empty(); }
 
 [[maybe_unused]] int env_int(const char* name, int fallback) {
   const char* v = std::getenv(name);
@@ -478,6 +474,19 @@ bool Scheduler::prepare() {
   // 1. The whole grid is parsed and every combination validated before anything is written.
   grid_ = load_grid_file(o_.grid_path);
   runs_ = expand(grid_);
+  // A LAMMPS point of K > 1 ranks starts mpirun: inside an MPI job (this sweep's ranks) OpenMPI
+  // cannot start a second one from a rank's child. K = 1 runs lmp alone (run-lammps strips the
+  // job's variables, so lmp is a job of its own).
+  if (const std::string mpi = process::mpi_launch_variable(); !mpi.empty() && grid_.lammps_ranks > 1)
+    for (const auto& r : runs_)
+      if (engine_of(grid_, r.combination) == "lammps")
+        throw InputError(
+            o_.grid_path + ": [lammps] ranks = " + std::to_string(grid_.lammps_ranks) +
+            " under an MPI launcher (" + mpi + "): each LAMMPS point would start mpirun -np " +
+            std::to_string(grid_.lammps_ranks) +
+            " inside this MPI job (nested mpirun), which OpenMPI does not allow. Either run the "
+            "sweep without mpirun (chute sweep run GRID --workers N: N points at a time, each "
+            "on its ranks' cores) or set [lammps] ranks = 1 (lmp alone in each point)");
   for (const auto& k : grid_.overridden)
     log("note: " + k + " is set in the base scene and varied; the [vary] values are used");
   paths_.dir = o_.out_dir.empty() ? default_sweep_dir(o_.grid_path) : fs::path(o_.out_dir);

@@ -29,6 +29,16 @@ std::string self_exe();
 /// This process's environment, NAME=value.
 std::vector<std::string> environment();
 
+/// The variable, NAME=value, that says an MPI launcher started this process (mpirun/mpiexec of
+/// OpenMPI or MPICH, srun with PMI/PMIx: OMPI_COMM_WORLD_SIZE, PMIX_RANK, PMI_RANK, PMI_SIZE);
+/// empty when none did.
+std::string mpi_launch_variable();
+
+/// `env` without what ties a process to the MPI job that started this one (OMPI_*, PMIX_*,
+/// PMI_*): an MPI program started with it initialises as a job of its own (a singleton)
+/// instead of trying to join this job as one of its ranks.
+std::vector<std::string> without_mpi_job(const std::vector<std::string>& env);
+
 /// Starts `c`; returns its pid, or -1 with the reason in `why` when it cannot be started.
 pid_t spawn(const Command& c, std::string& why);
 
