@@ -15,3 +15,7 @@ add_test(NAME "lammps: points of an MPI sweep run lmp alone; nested mpirun refus
                  ${MPIEXEC_EXECUTABLE})
 set_tests_properties("lammps: points of an MPI sweep run lmp alone; nested mpirun refused"
                      PROPERTIES LABELS "dem;lammps;sweep" TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME "lammps: an interrupted LAMMPS run resumes from its restart"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/lammps_resume.sh $<TARGET_FILE:chute>)
+set_tests_properties("lammps: an interrupted LAMMPS run resumes from its restart" PROPERTIES
+                     LABELS "dem;lammps;sweep" TIMEOUT 600 SKIP_RETURN_CODE 77)

@@ -303,14 +303,16 @@ std::string on_path(const std::string& program) {
 
 /// `chute dem run-lammps`: export, LAMMPS in the export folder (mpirun -np K lmp), import: one
 /// command per run, what a sweep point with engine = "lammps" runs. SIGINT/SIGTERM stop LAMMPS
-/// (nothing to resume: a LAMMPS run starts again) and exit 128 + signal.
+/// and exit 128 + signal. Run again, it goes on from what the folder holds for the same scene:
+/// a finished LAMMPS run is imported; an interrupted one resumes from its newest whole restart
+/// (run.checkpoint_interval > 0), the dumps cut back to it; otherwise LAMMPS starts again.
 void add_run_lammps(CLI::App& dem) {
   struct Opts {
     std::string scene, out, work, lmp = "lmp", mpirun = "mpirun";
     std::vector<std::string> sets;
     int ranks = 1, threads = 0;
     dem::LammpsExportOptions x;
-    bool overwrite = false, quiet = false;
+    bool overwrite = false, quiet = false, fresh = false;
   };
   auto o = std::make_shared<Opts>();
   auto* c = dem.add_subcommand("run-lammps", "Run a scene in LAMMPS (export-lammps, mpirun -np K "
@@ -326,6 +328,8 @@ void add_run_lammps(CLI::App& dem) {
   c->add_option("--accept", o->x.accept, "export despite this named difference (repeatable)");
   c->add_option("--threads", o->threads, "ignored (a sweep passes it; LAMMPS runs its ranks)");
   c->add_flag("--overwrite", o->overwrite, "replace an existing run file");
+  c->add_flag("--fresh", o->fresh,
+              "start LAMMPS again even where the folder holds a run to resume or import");
   c->add_flag("--quiet", o->quiet, "no progress output");
   c->callback([o] {
     if (o->ranks < 1)
@@ -344,63 +348,139 @@ void add_run_lammps(CLI::App& dem) {
       throw InputError("output file '" + o->out + "' exists; replace it with --overwrite");
     const dem::Scene s = scene_from(o->scene, o->sets);
     const std::string work = o->work.empty() ? o->out + ".lammps" : o->work;
-    o->x.overwrite = true; // the folder is this command's: a rerun starts LAMMPS again
-    dem::export_lammps(s, work, o->x);
-    process::Command cmd;
     const std::string lmp = on_path(o->lmp), mpirun = on_path(o->mpirun);
     if (lmp.empty())
       throw InputError("--lmp " + o->lmp + ": not found on PATH (Debian: apt-get install lammps)");
     if (o->ranks > 1 && mpirun.empty())
       throw InputError("--mpirun " + o->mpirun + ": not found on PATH");
+    const std::vector<std::string> env =
+        mpi.empty() ? process::environment() : process::without_mpi_job(process::environment());
+    auto say = [&](const std::string& m) {
+      if (!o->quiet) std::cerr << "chute dem run-lammps: " << m << "\n";
+    };
 
-    const std::vector<std::string> lmp_args = {"-in",        "in.chute.lmp", "-log",
-                                               "log.lammps", "-screen",      "none"};
-    if (o->ranks > 1) {
-      cmd.program = mpirun;
-      cmd.argv = {mpirun, "-np", std::to_string(o->ranks)};
-      if (::geteuid() == 0) cmd.argv.push_back("--allow-run-as-root");
-      cmd.argv.push_back(lmp);
-    } else {
-      cmd.program = lmp;
-      cmd.argv = {lmp};
-    }
-    cmd.argv.insert(cmd.argv.end(), lmp_args.begin(), lmp_args.end());
-    cmd.env = mpi.empty() ? process::environment() : process::without_mpi_job(process::environment());
-    cmd.env.push_back("OMP_NUM_THREADS=1");
-    cmd.dir = work;
-    cmd.out = "lammps.out";
-    std::string shown;
-    for (const auto& a : cmd.argv) shown += (shown.empty() ? "" : " ") + a;
-    if (!o->quiet) std::cerr << "chute dem run-lammps: cd " << work << " && " << shown << "\n";
-    std::optional<process::StopSignals> signals;
-    signals.emplace();
-    std::string why;
-    const pid_t pid = process::spawn(cmd, why);
-    if (pid < 0) throw RunError("cannot start " + cmd.program + ": " + why);
-    std::optional<int> rc;
-    bool forwarded = false;
-    while (!(rc = process::poll_exit_code(pid))) {
-      if (process::StopSignals::received() && !forwarded) {
-        ::kill(pid, SIGTERM); // LAMMPS has no checkpoint here: it just stops
-        forwarded = true;
+    // What an earlier attempt left: import it, resume it, or start again.
+    bool import_only = false;
+    std::string restart; // resume from this file, with this segment
+    std::uint64_t first_segment = 0;
+    if (!o->fresh) {
+      const dem::LammpsFolderState st = dem::lammps_folder_state(s, work);
+      if (st.same_export && st.finished) {
+        import_only = true;
+        say(work + " holds this scene's finished LAMMPS run: importing it");
+      } else if (st.same_export) {
+        // The newest restart LAMMPS itself reads whole (a torn one, killed while written, fails).
+        std::uint64_t best = 0;
+        std::string notes;
+        for (const auto& r : st.restarts) {
+          process::Command probe;
+          probe.program = lmp;
+          probe.argv = {lmp, "-in", "in.probe.lmp", "-var", "restart", r, "-log", "none",
+                        "-screen", "probe.out"};
+          probe.env = env;
+          probe.dir = work;
+          probe.out = "probe.err";
+          std::ofstream(work + "/in.probe.lmp")
+              << "# chute dem run-lammps: the step of a restart file\n"
+                 "read_restart ${restart}\nprint \"chute restart step $(step)\"\n";
+          std::string why;
+          const pid_t pid = process::spawn(probe, why);
+          const int rc = pid < 0 ? -1 : process::wait_exit_code(pid);
+          std::ifstream out(work + "/probe.out");
+          std::uint64_t step = 0;
+          for (std::string line; std::getline(out, line);)
+            if (line.rfind("chute restart step ", 0) == 0) step = std::stoull(line.substr(19));
+          if (rc != 0 || step == 0) {
+            notes += "; " + r + " unreadable (torn?)";
+            continue;
+          }
+          if (step > best) best = step, restart = r;
+        }
+        std::string why;
+        if (!restart.empty() && !dem::lammps_prepare_resume(s, work, best, why))
+          notes += "; " + restart + " at step " + std::to_string(best) + ": " + why,
+              restart.clear();
+        if (!restart.empty()) first_segment = best / st.checkpoint_every + 1;
+        if (!restart.empty())
+          say("resuming LAMMPS in " + work + " from " + restart + " (step " +
+              std::to_string(best) + "), the dumps cut back to it" + notes);
+        else
+          say("nothing in " + work + " to resume" +
+              (st.restarts.empty() ? std::string(" (no restart: run.checkpoint_interval = 0?)")
+                                   : notes) +
+              ": LAMMPS starts again");
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    const int sig = process::StopSignals::received();
-    signals.reset();
-    if (sig) {
-      std::cout << "chute dem run-lammps: stopped by signal " << sig
-                << "; nothing to resume (run it again)\n";
-      std::exit(128 + sig);
+    if (!import_only && restart.empty()) {
+      o->x.overwrite = true; // the folder is this command's: LAMMPS starts again in it
+      dem::export_lammps(s, work, o->x);
     }
-    if (*rc != 0) {
-      std::ifstream log(work + "/log.lammps");
-      std::string line, last;
-      while (std::getline(log, line))
-        if (!line.empty()) last = line;
-      throw RunError("LAMMPS (" + shown + ", in " + work + ") exited " + std::to_string(*rc) +
-                     (last.empty() ? std::string() : "; its log ends: " + last) + "; see " + work +
-                     "/lammps.out");
+
+    if (!import_only) {
+      process::Command cmd;
+      std::vector<std::string> lmp_args = {"-in", restart.empty() ? "in.chute.lmp" : "in.resume.lmp",
+                                           "-log", "log.lammps", "-screen", "none"};
+      if (!restart.empty()) {
+        lmp_args.insert(lmp_args.end(), {"-var", "restart", restart, "-var", "first_segment",
+                                         std::to_string(first_segment)});
+        // The interrupted run's log is kept (its loop time counts: import-lammps adds them).
+        int k = 1;
+        while (std::filesystem::exists(work + "/log.lammps." + std::to_string(k))) ++k;
+        std::error_code ec;
+        std::filesystem::rename(work + "/log.lammps", work + "/log.lammps." + std::to_string(k),
+                                ec);
+      }
+      if (o->ranks > 1) {
+        cmd.program = mpirun;
+        cmd.argv = {mpirun, "-np", std::to_string(o->ranks)};
+        if (::geteuid() == 0) cmd.argv.push_back("--allow-run-as-root");
+        cmd.argv.push_back(lmp);
+      } else {
+        cmd.program = lmp;
+        cmd.argv = {lmp};
+      }
+      cmd.argv.insert(cmd.argv.end(), lmp_args.begin(), lmp_args.end());
+      cmd.env = env;
+      cmd.env.push_back("OMP_NUM_THREADS=1");
+      cmd.dir = work;
+      cmd.out = "lammps.out";
+      cmd.append = !restart.empty();
+      std::string shown;
+      for (const auto& a : cmd.argv) shown += (shown.empty() ? "" : " ") + a;
+      say("cd " + work + " && " + shown);
+      std::optional<process::StopSignals> signals;
+      signals.emplace();
+      std::string why;
+      const pid_t pid = process::spawn(cmd, why);
+      if (pid < 0) throw RunError("cannot start " + cmd.program + ": " + why);
+      std::optional<int> rc;
+      bool forwarded = false;
+      while (!(rc = process::poll_exit_code(pid))) {
+        if (process::StopSignals::received() && !forwarded) {
+          ::kill(pid, SIGTERM); // LAMMPS stops; its last restart is what a rerun resumes
+          forwarded = true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+      const int sig = process::StopSignals::received();
+      signals.reset();
+      const std::string again =
+          s.checkpoint_interval > 0
+              ? "run it again to resume from its last restart"
+              : "run it again to start again (run.checkpoint_interval = 0: no restart)";
+      if (sig) {
+        std::cout << "chute dem run-lammps: stopped by signal " << sig << "; " << again << "\n";
+        std::exit(128 + sig);
+      }
+      if (*rc != 0) {
+        std::ifstream log(work + "/log.lammps");
+        std::string line, last;
+        while (std::getline(log, line))
+          if (!line.empty()) last = line;
+        throw RunError("LAMMPS (" + shown + ", in " + work + ") exited " + std::to_string(*rc) +
+                       (last.empty() ? std::string() : "; its log ends: " + last) + "; see " +
+                       work + "/lammps.out; " + again);
+      }
     }
     dem::LammpsImportOptions io;
     io.overwrite = o->overwrite;
@@ -408,7 +488,8 @@ void add_run_lammps(CLI::App& dem) {
     const dem::RunOutcome r = dem::import_lammps(work, o->out, io);
     std::cout << "chute dem run-lammps: " << r.state << " at t = " << r.time << " (" << r.step
               << " steps, LAMMPS on " << o->ranks << " rank" << (o->ranks > 1 ? "s" : "")
-              << ")\n  V_L = " << r.v_l << "\n  file: " << r.path << "\n";
+              << (restart.empty() ? "" : ", resumed from " + restart) << ")\n  V_L = " << r.v_l
+              << "\n  file: " << r.path << "\n";
   });
 }
 

@@ -91,6 +91,7 @@ Schedule schedule_of(const Scene& s, double dt) {
   c.snapshot_every = driver::steps_of(s.snapshot_interval, dt);
   const std::uint64_t avg = driver::steps_of(s.average_window, dt);
   c.average_start = c.end_step > avg ? c.end_step - avg : 0;
+  c.checkpoint_every = s.checkpoint_interval > 0 ? driver::steps_of(s.checkpoint_interval, dt) : 0;
   return c;
 }
 
@@ -129,8 +130,10 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
                                    : std::string()));
   }
   const fs::path dir(dir_name);
-  const char* names[] = {lammps::kInput,    lammps::kData, lammps::kSteps, lammps::kScene,
-                         lammps::kManifest, lammps::kDump, lammps::kPairs, lammps::kInfo};
+  const char* names[] = {lammps::kInput,       lammps::kData,        lammps::kSteps,
+                         lammps::kScene,       lammps::kManifest,    lammps::kDump,
+                         lammps::kPairs,       lammps::kInfo,        lammps::kResumeInput,
+                         lammps::kRestarts[0], lammps::kRestarts[1]};
   if (!o.overwrite)
     for (const char* n : names)
       if (fs::exists(dir / n))
@@ -139,8 +142,11 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError("export-lammps: cannot create '" + dir.string() + "': " + ec.message());
-  for (const char* n : {lammps::kDump, lammps::kPairs, lammps::kInfo, "log.lammps"})
+  for (const char* n : {lammps::kDump, lammps::kPairs, lammps::kInfo, "log.lammps",
+                        lammps::kRestarts[0], lammps::kRestarts[1]})
     fs::remove(dir / n, ec); // a stale run's output
+  for (int k = 1; fs::exists(dir / ("log.lammps." + std::to_string(k))); ++k)
+    fs::remove(dir / ("log.lammps." + std::to_string(k)), ec);
 
   const DerivedContacts c = derive_contacts(s);
   Particles p = initial_particles(s);
@@ -199,6 +205,15 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
      << "#   grain-wall:  k_n " << num(w.kn) << ", k_t " << num(w.kt) << ", gamma_n "
      << num(w.gamma_n) << ", gamma_t " << num(w.gamma_t) << ", mu " << num(w.mu) << "\n";
   for (const auto& a : accepted) in << "# ACCEPTED DIFFERENCE (--accept) " << a << "\n";
+  // The start: a fresh run reads the packing; a resumed one its restart, which holds the box,
+  // the grains, the pair style with its springs and the walls' springs (restored when their
+  // fixes are given again under the same ids), not the neighbour and comm settings.
+  std::ostringstream resume;
+  resume << in.str() << "# Resumes from a restart: lmp -in " << lammps::kResumeInput
+         << " -var restart FILE -var first_segment K (chute dem run-lammps does this)\n"
+         << "atom_modify     map array\n"
+         << "read_restart    ${restart}\n"
+         << "comm_modify     vel yes\n";
   in << "units           lj\n"
      << "atom_style      sphere\n"
      << "atom_modify     map array\n"
@@ -208,49 +223,106 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
      << "pair_style      gran/hooke/history " << num(g.kn) << " " << num(g.kt) << " "
      << num(g.gamma_n) << " " << num(g.gamma_t) << " " << num(g.mu) << " 1"
      << (s.limit_damping ? " limit_damping" : "") << "\n"
-     << "pair_coeff      * *\n"
-     << "# One fix per wall: its own springs and its own force (chute keeps both per wall).\n"
-     << wall_fix("base", "zplane 0.0 NULL");
-  if (!s.periodic_y)
-    in << wall_fix("wall_lo", "yplane 0.0 NULL")
-       << wall_fix("wall_hi", "yplane NULL " + num(s.width));
-  in << "fix             gravity all gravity 1.0 vector " << num(std::sin(s.angle)) << " 0.0 "
-     << num(-std::cos(s.angle)) << "\n"
-     << "fix             integrate all nve/sphere\n"
-     << "timestep        " << num(c.dt) << "\n"
-     << "neighbor        " << num(s.skin) << " bin\n"
-     << "neigh_modify    delay 0 every 1 check yes\n"
-     << "thermo_modify   lost error\n"
-     << "info            configuration communication out overwrite " << lammps::kInfo << "\n"
-     << "# Dumps on the steps chute measures (" << lammps::kSteps << "), step 0 included.\n"
-     << "variable        frames file " << lammps::kSteps << "\n"
-     << "variable        next_frame equal next(frames)\n"
-     << "dump            grains all custom 1 " << lammps::kDump
-     << " id radius mass x y z vx vy vz omegax omegay omegaz ix iy";
-  for (const char* wall : {"base", "wall_lo", "wall_hi"}) {
-    if (s.periodic_y && std::string(wall) != "base") continue;
-    for (int q = 1; q <= 7; ++q) in << " f_" << wall << "[" << q << "]";
+     << "pair_coeff      * *\n";
+  // The next step the schedule measures after `step` (Schedule::measures), in LAMMPS's
+  // equal-style arithmetic, exact for steps below 2^53. This LAMMPS has no ternary() and its
+  // min() reduces a vector: "c ? x : y" is c*x + (1-c)*y with a comparison c of 0 or 1.
+  std::ostringstream frame_vars;
+  {
+    const auto S = std::to_string(sch.series_every), A = std::to_string(sch.average_start),
+               m = std::to_string(sch.sample_every), E = std::to_string(sch.end_step);
+    auto var = [&](const std::string& name, const std::string& formula) {
+      frame_vars << "variable        " << name << " equal \"" << formula << "\"\n";
+    };
+    auto pick = [](const std::string& c, const std::string& x, const std::string& y) {
+      return "(" + c + ")*(" + x + ")+(1-(" + c + "))*(" + y + ")";
+    };
+    auto min = [&](const std::string& a, const std::string& b) { return pick(a + "<" + b, a, b); };
+    var("next_series", "(floor(step/" + S + ")+1)*" + S);
+    var("next_sample",
+        pick("step<" + A, A + "+" + m, A + "+(floor((step-" + A + ")/" + m + ")+1)*" + m));
+    var("next_end", pick("step<" + E, E, E + "+1"));
+    std::string next = min(min("v_next_series", "v_next_sample"), "v_next_end");
+    if (sch.snapshot_every) {
+      const auto P = std::to_string(sch.snapshot_every);
+      var("next_snapshot", "(floor(step/" + P + ")+1)*" + P);
+      next = min(next, "v_next_snapshot");
+    }
+    var("next_frame", next);
   }
-  in << "\n"
-     << "dump_modify     grains every v_next_frame first yes sort id format float %.17g\n";
-  if (s.wants("fields")) // the contact stress: every touching pair's force on its first grain
-    in << "# Every touching pair (r < r_i + r_j): its grains and the force on the first, normal\n"
-       << "# (fx fy fz) and tangential (p1 p2 p3, pair gran's single() extras). single() "
-          "evaluates\n"
-       << "# the dashpot with the end-of-step velocities, the step used the half-step ones: the\n"
-       << "# dumped force differs from the applied one by O(gamma_n dt) of its dashpot part.\n"
-       << "compute         contact_ids all property/local patom1 patom2 cutoff radius\n"
-       << "compute         contact_forces all pair/local fx fy fz p1 p2 p3 cutoff radius\n"
-       << "variable        pair_frames file " << lammps::kSteps << "\n"
-       << "variable        next_pair_frame equal next(pair_frames)\n"
-       << "dump            pairs all local 1 " << lammps::kPairs
-       << " c_contact_ids[1] c_contact_ids[2] c_contact_forces[1] c_contact_forces[2]"
-          " c_contact_forces[3] c_contact_forces[4] c_contact_forces[5] c_contact_forces[6]\n"
-       << "dump_modify     pairs every v_next_pair_frame first yes format float %.17g\n";
-  in << "thermo_style    custom step atoms ke cpu\n"
-     << "thermo          " << sch.series_every << "\n"
-     << "run             " << sch.end_step << "\n";
+  // The rest is the same for both but for the start and whether the dumps are appended to.
+  auto rest = [&](std::ostringstream& os, bool resumed) {
+    const char* first = resumed ? " first no append yes" : " first yes";
+    os << "# One fix per wall: its own springs and its own force (chute keeps both per wall).\n"
+       << wall_fix("base", "zplane 0.0 NULL");
+    if (!s.periodic_y)
+      os << wall_fix("wall_lo", "yplane 0.0 NULL")
+         << wall_fix("wall_hi", "yplane NULL " + num(s.width));
+    os << "fix             gravity all gravity 1.0 vector " << num(std::sin(s.angle)) << " 0.0 "
+       << num(-std::cos(s.angle)) << "\n"
+       << "fix             integrate all nve/sphere\n"
+       << "timestep        " << num(c.dt) << "\n"
+       << "neighbor        " << num(s.skin) << " bin\n"
+       << "neigh_modify    delay 0 every 1 check yes\n"
+       << "thermo_modify   lost error\n"
+       << "info            configuration communication out overwrite " << lammps::kInfo << "\n"
+       << "# Dumps on the steps chute measures (" << lammps::kSteps
+       << "), computed from the step (a run in segments evaluates it again at each start): the\n"
+       << "# next series step, diagnostic sample (after the averaging window opens at "
+       << sch.average_start << "),\n# snapshot or the last step"
+       << (resumed ? "; appended after the restart's step.\n" : ", step 0 included.\n")
+       << frame_vars.str()
+       << "dump            grains all custom 1 " << lammps::kDump
+       << " id radius mass x y z vx vy vz omegax omegay omegaz ix iy";
+    for (const char* wall : {"base", "wall_lo", "wall_hi"}) {
+      if (s.periodic_y && std::string(wall) != "base") continue;
+      for (int q = 1; q <= 7; ++q) os << " f_" << wall << "[" << q << "]";
+    }
+    os << "\n"
+       << "dump_modify     grains every v_next_frame" << first << " sort id format float %.17g\n";
+    if (s.wants("fields")) // the contact stress: every touching pair's force on its first grain
+      os << "# Every touching pair (r < r_i + r_j): its grains and the force on the first, normal\n"
+         << "# (fx fy fz) and tangential (p1 p2 p3, pair gran's single() extras). single() "
+            "evaluates\n"
+         << "# the dashpot with the end-of-step velocities, the step used the half-step ones: "
+            "the\n"
+         << "# dumped force differs from the applied one by O(gamma_n dt) of its dashpot part.\n"
+         << "compute         contact_ids all property/local patom1 patom2 cutoff radius\n"
+         << "compute         contact_forces all pair/local fx fy fz p1 p2 p3 cutoff radius\n"
+         << "dump            pairs all local 1 " << lammps::kPairs
+         << " c_contact_ids[1] c_contact_ids[2] c_contact_forces[1] c_contact_forces[2]"
+            " c_contact_forces[3] c_contact_forces[4] c_contact_forces[5] c_contact_forces[6]\n"
+         << "dump_modify     pairs every v_next_frame" << first << " format float %.17g\n";
+    os << "thermo_style    custom step atoms ke cpu\n"
+       << "thermo          " << sch.series_every << "\n";
+    if (!sch.checkpoint_every) {
+      os << "run             " << sch.end_step << "\n";
+      return;
+    }
+    // Segments of run.checkpoint_interval, each ended by a restart, to the two files in turn
+    // (one is whole while the other is written). A resumed run starts a segment as the
+    // uninterrupted one does (a setup from the restart's state), so the two step alike.
+    const std::uint64_t segments =
+        (sch.end_step + sch.checkpoint_every - 1) / sch.checkpoint_every;
+    os << "# Segments of " << sch.checkpoint_every << " steps (run.checkpoint_interval), a "
+       << "restart after each, to " << lammps::kRestarts[0] << " and " << lammps::kRestarts[1]
+       << " in turn.\n"
+       << "variable        segment loop " << (resumed ? "${first_segment}" : "1") << " "
+       << segments << "\n"
+       << "label           segment_loop\n"
+       << "variable        segment_end equal \"(v_segment*" << sch.checkpoint_every << "<"
+       << sch.end_step << ")*v_segment*" << sch.checkpoint_every << "+(v_segment*"
+       << sch.checkpoint_every << ">=" << sch.end_step << ")*" << sch.end_step << "\"\n"
+       << "run             ${segment_end} upto\n"
+       << "if              \"$(v_segment%2) == 1\" then \"write_restart " << lammps::kRestarts[0]
+       << "\" else \"write_restart " << lammps::kRestarts[1] << "\"\n"
+       << "next            segment\n"
+       << "jump            SELF segment_loop\n";
+  };
+  rest(in, false);
+  rest(resume, true);
   write_text(dir / lammps::kInput, in.str());
+  if (sch.checkpoint_every) write_text(dir / lammps::kResumeInput, resume.str());
 
   std::ostringstream m;
   m << "# chute dem export-lammps: what chute dem import-lammps reads back with the dumps.\n"
@@ -275,6 +347,7 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
     << "sample_every = " << sch.sample_every << "\n"
     << "snapshot_every = " << sch.snapshot_every << "\n"
     << "average_start = " << sch.average_start << "\n"
+    << "checkpoint_every = " << sch.checkpoint_every << " # LAMMPS restart steps; 0: none\n"
     << "frames = " << r.frames << "\n\n[files]\n"
     << "input = " << toml_string(lammps::kInput) << "\n"
     << "data = " << toml_string(lammps::kData) << "\n"
@@ -282,13 +355,15 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
     << "scene = " << toml_string(lammps::kScene) << "\n"
     << "dump = " << toml_string(lammps::kDump) << "\n"
     << "pairs = " << toml_string(s.wants("fields") ? lammps::kPairs : "") << "\n"
-    << "info = " << toml_string(lammps::kInfo) << "\n";
+    << "info = " << toml_string(lammps::kInfo) << "\n"
+    << "resume_input = " << toml_string(sch.checkpoint_every ? lammps::kResumeInput : "") << "\n";
   for (const auto& [name, cc] : {std::pair{"grain_grain", &g}, std::pair{"grain_wall", &w}})
     m << "\n[contacts." << name << "]\nkn = " << num(cc->kn) << "\nkt = " << num(cc->kt)
       << "\ngamma_n = " << num(cc->gamma_n) << "\ngamma_t = " << num(cc->gamma_t)
       << "\nmu = " << num(cc->mu) << "\n";
   write_text(dir / lammps::kManifest, m.str());
   r.files = {lammps::kInput, lammps::kData, lammps::kSteps, lammps::kScene, lammps::kManifest};
+  if (sch.checkpoint_every) r.files.push_back(lammps::kResumeInput);
   return r;
 }
 

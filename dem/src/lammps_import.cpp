@@ -440,6 +440,13 @@ RunOutcome import_lammps(const std::string& dir_name, const std::string& output,
     if (log_text.rfind("LAMMPS (", 0) == 0) version = log_text.substr(8, log_text.find(')') - 8);
     const std::string loop = after(log_text, "Loop time of ");
     if (!loop.empty()) wall = std::atof(loop.c_str());
+    // A resumed run (chute dem run-lammps) kept the logs before it: their loop times add up
+    // (a session killed before its end wrote none).
+    for (int k = 1; fs::exists(dir / ("log.lammps." + std::to_string(k))); ++k) {
+      const std::string more =
+          after(read_all(dir / ("log.lammps." + std::to_string(k)), "LAMMPS log"), "Loop time of ");
+      if (!more.empty()) wall += std::atof(more.c_str());
+    }
   }
   // Another LAMMPS may run the input the same or not: said, and recorded, not refused.
   const bool other_version = version != kLammpsTarget;

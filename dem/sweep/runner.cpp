@@ -711,7 +711,8 @@ Job Scheduler::make_job(std::size_t i) {
   j.id = id;
   const std::string scene = fs::absolute(paths_.scene(id)).string();
   const std::string h5 = fs::absolute(paths_.run_file(id)).string();
-  if (actions_[i] == Action::Resume) {
+  const bool lammps = engine_of(grid_, runs_[i].combination) == "lammps";
+  if (actions_[i] == Action::Resume && !lammps) {
     j.spec.args = {"dem", "run", "--resume", h5};
   } else if (actions_[i] == Action::Stiffen) {
     // The tripped file becomes the next segment (kept: its series and provenance are part of
@@ -738,9 +739,10 @@ Job Scheduler::make_job(std::size_t i) {
                    "contact.stiffness=" + detail::number(decisions_[i].stiffness),
                    "--set",
                    "initial.run_file=" + q.str().substr(q.str().find('=') + 1)};
-  } else if (engine_of(grid_, runs_[i].combination) == "lammps") {
-    // Export, LAMMPS, import in one child; an interrupted one left no run file and starts
-    // again (a LAMMPS run has no checkpoint to resume).
+  } else if (lammps) {
+    // Export, LAMMPS, import in one child. Interrupted, it goes on from its folder (run-lammps:
+    // LAMMPS resumes from its last restart, or a finished LAMMPS run is imported again); a run
+    // file an interrupted import left is written again from the dumps (--overwrite).
     j.spec.args = {"dem",
                    "run-lammps",
                    scene,
@@ -754,6 +756,7 @@ Job Scheduler::make_job(std::size_t i) {
                    grid_.lammps_mpirun};
     for (const auto& a : grid_.lammps_accept)
       j.spec.args.insert(j.spec.args.end(), {"--accept", a});
+    if (actions_[i] == Action::Resume) j.spec.args.push_back("--overwrite");
   } else {
     j.spec.args = {"dem", "run", scene, "-o", h5};
   }

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A run imported from LAMMPS against chute's own run of the same scene (tests/scripts/lammps_bridge.sh).
 
-usage: lammps_agree.py CHUTE.h5 LAMMPS.h5 TOLERANCE [--label L]
+usage: lammps_agree.py CHUTE.h5 LAMMPS.h5 TOLERANCE [--label L] [--fields-tol T]
 
 Compares, over the whole (short, still deterministic) run:
   V_L(t)            the series, |a - b| / max(|a|, 0.1)  (V_L starts near 0: an absolute floor of
@@ -16,7 +16,8 @@ Compares, over the whole (short, still deterministic) run:
                     that are ratios to the density (velocities, temperatures, vorticity) are
                     judged where phi >= PHI_MIN: in the flow's thin edge a cell holds the tail
                     of one grain's kernel, and a ratio of two tiny sums is not a mean
-Prints one line per quantity (the largest difference) and exits 1 when any exceeds TOLERANCE.
+Prints one line per quantity (the largest difference) and exits 1 when any exceeds TOLERANCE (the
+/fields maps: T when --fields-tol is given).
 """
 import sys
 
@@ -34,7 +35,9 @@ def series(f, name):
 
 def main():
     a_path, b_path, tol = sys.argv[1], sys.argv[2], float(sys.argv[3])
-    label = sys.argv[5] if len(sys.argv) > 5 and sys.argv[4] == "--label" else b_path
+    opts = dict(zip(sys.argv[4::2], sys.argv[5::2]))
+    label = opts.get("--label", b_path)
+    fields_tol = float(opts.get("--fields-tol", tol))
     worst = {}
     with h5py.File(a_path, "r") as a, h5py.File(b_path, "r") as b:
         engine = b["provenance"].attrs.get("engine", b"")
@@ -87,16 +90,17 @@ def main():
         sum_a, sum_b = a["summary"].attrs, b["summary"].attrs
     bad = []
     for k, v in worst.items():
-        flag = "ok" if v <= tol else "EXCEEDS"
+        t = fields_tol if k.startswith("fields/") else tol
+        flag = "ok" if v <= t else "EXCEEDS"
         print(f"{label}: {k:28s} max relative difference {v:.3e}  {flag}")
-        if v > tol:
+        if v > t:
             bad.append(k)
     for k, v in info.items():
         what = "largest share" if k.startswith("elastic") else "max relative difference"
         print(f"{label}: {k:28s} {what} {v:.3e}  (not judged)")
     print(f"{label}: fields only in chute's run (not imported): {', '.join(missing) or 'none'}")
     if bad:
-        print(f"{label}: beyond {tol}: {', '.join(bad)}")
+        print(f"{label}: beyond {tol} (fields {fields_tol}): {', '.join(bad)}")
         sys.exit(1)
 
 

@@ -65,6 +65,21 @@ struct LammpsExportReport {
 LammpsExportReport export_lammps(const Scene& scene, const std::string& dir,
                                  const LammpsExportOptions& options = {});
 
+/// What a previous LAMMPS run left in an export folder (chute dem run-lammps goes on from it).
+struct LammpsFolderState {
+  bool same_export = false; ///< the folder holds this scene's export, in this chute's format
+  bool finished = false;    ///< the dumps hold every frame: only the import is left
+  std::vector<std::string> restarts; ///< LAMMPS restart files present (whole or torn: ask lmp)
+  std::uint64_t checkpoint_every = 0; ///< the restarts' interval in steps (segments of the run)
+};
+LammpsFolderState lammps_folder_state(const Scene& scene, const std::string& dir);
+
+/// Cuts the folder's dumps after their last frame at or before `step` (a restart's step: what
+/// follows, a torn frame included, the resumed run writes again). False, with `why`, when the
+/// dumps lack a frame up to `step`; nothing is changed then.
+bool lammps_prepare_resume(const Scene& scene, const std::string& dir, std::uint64_t step,
+                           std::string& why);
+
 struct LammpsImportOptions {
   bool overwrite = false;
   bool quiet = false;
