@@ -13,9 +13,9 @@
 #      setup at each restart step, so both start each segment alike), with the same frames
 #      after it, and the imported run agrees with the uninterrupted one: V_L, wall forces and
 #      elastic energy within TOL, the field maps within FIELDS_TOL. Not exact: the resumed
-#      LAMMPS run is bit for bit the uninterrupted one for 7 steps and then departs (6e-5 in one
-#      grain's spin at step 4034, 5e-4 in velocities by 4527; measured 2026-12-22, cause not
-#      found: the pair and wall springs are restored), and this loose, collisional bed grows
+#      LAMMPS run is bit for bit the uninterrupted one for 7 steps and then departs (the force of
+#      the contact of grains 97 and 106 at step 4034, 6e-5 in a spin; 5e-4 in velocities by 4527;
+#      measured 2026-12-22, cause not found: the springs are restored), and this loose bed grows
 #      that to 4 % in the off-diagonal contact stress by t = 0.6
 #   2. the same with restart.b torn (killed while writing it): resumes from restart.a (2013);
 #      4000 steps of that departure later the instantaneous wall forces differ by up to 11 %
