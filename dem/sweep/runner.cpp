@@ -60,11 +60,7 @@ const char* signal_name(int s) {
 }
 
 /// Started by mpirun/mpiexec (OpenMPI, MPICH) or srun with PMI/PMIx.
-bool launched_by_mpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
-    if (std::getenv(v)) return true;
-  return false;
-}
+bool launched_by_mpi() { return !process::mpi_launch_variable().empty(); }
 
 [[maybe_unused]] int env_int(const char* name, int fallback) {
   const char* v = std::getenv(name);
@@ -478,6 +474,19 @@ bool Scheduler::prepare() {
   // 1. The whole grid is parsed and every combination validated before anything is written.
   grid_ = load_grid_file(o_.grid_path);
   runs_ = expand(grid_);
+  // A LAMMPS point of K > 1 ranks starts mpirun: inside an MPI job (this sweep's ranks) OpenMPI
+  // cannot start a second one from a rank's child. K = 1 runs lmp alone (run-lammps strips the
+  // job's variables, so lmp is a job of its own).
+  if (const std::string mpi = process::mpi_launch_variable(); !mpi.empty() && grid_.lammps_ranks > 1)
+    for (const auto& r : runs_)
+      if (engine_of(grid_, r.combination) == "lammps")
+        throw InputError(
+            o_.grid_path + ": [lammps] ranks = " + std::to_string(grid_.lammps_ranks) +
+            " under an MPI launcher (" + mpi + "): each LAMMPS point would start mpirun -np " +
+            std::to_string(grid_.lammps_ranks) +
+            " inside this MPI job (nested mpirun), which OpenMPI does not allow. Either run the "
+            "sweep without mpirun (chute sweep run GRID --workers N: N points at a time, each "
+            "on its ranks' cores) or set [lammps] ranks = 1 (lmp alone in each point)");
   for (const auto& k : grid_.overridden)
     log("note: " + k + " is set in the base scene and varied; the [vary] values are used");
   paths_.dir = o_.out_dir.empty() ? default_sweep_dir(o_.grid_path) : fs::path(o_.out_dir);
@@ -702,7 +711,8 @@ Job Scheduler::make_job(std::size_t i) {
   j.id = id;
   const std::string scene = fs::absolute(paths_.scene(id)).string();
   const std::string h5 = fs::absolute(paths_.run_file(id)).string();
-  if (actions_[i] == Action::Resume) {
+  const bool lammps = engine_of(grid_, runs_[i].combination) == "lammps";
+  if (actions_[i] == Action::Resume && !lammps) {
     j.spec.args = {"dem", "run", "--resume", h5};
   } else if (actions_[i] == Action::Stiffen) {
     // The tripped file becomes the next segment (kept: its series and provenance are part of
@@ -729,9 +739,10 @@ Job Scheduler::make_job(std::size_t i) {
                    "contact.stiffness=" + detail::number(decisions_[i].stiffness),
                    "--set",
                    "initial.run_file=" + q.str().substr(q.str().find('=') + 1)};
-  } else if (engine_of(grid_, runs_[i].combination) == "lammps") {
-    // Export, LAMMPS, import in one child; an interrupted one left no run file and starts
-    // again (a LAMMPS run has no checkpoint to resume).
+  } else if (lammps) {
+    // Export, LAMMPS, import in one child. Interrupted, it goes on from its folder (run-lammps:
+    // LAMMPS resumes from its last restart, or a finished LAMMPS run is imported again); a run
+    // file an interrupted import left is written again from the dumps (--overwrite).
     j.spec.args = {"dem",
                    "run-lammps",
                    scene,
@@ -745,6 +756,7 @@ Job Scheduler::make_job(std::size_t i) {
                    grid_.lammps_mpirun};
     for (const auto& a : grid_.lammps_accept)
       j.spec.args.insert(j.spec.args.end(), {"--accept", a});
+    if (actions_[i] == Action::Resume) j.spec.args.push_back("--overwrite");
   } else {
     j.spec.args = {"dem", "run", scene, "-o", h5};
   }
