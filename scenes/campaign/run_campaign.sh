@@ -17,6 +17,9 @@
 #                                                 data/dem/calibration/report.md)
 #   scenes/campaign/run_campaign.sh publish      export, then the indexes, the paper's figures
 #                                                 and the validation from the committed files
+#   scenes/campaign/run_campaign.sh paused CMD.. run CMD (a benchmark) with the campaign
+#                                                 stopped, then resume it; callers are
+#                                                 serialised by a lock in STATE
 # SIGTERM to `run` checkpoints every running run and stops (rerun to resume).
 #
 # Stages, in the order issue 22 asks for. A stage is lanes side by side (" | "), a lane a list
@@ -247,7 +250,30 @@ cmd_publish() {
   echo "run_campaign: published; the summary table of docs/validation.md is in /tmp/validation.md"
 }
 
+# A benchmark needs the cores: stop the campaign (its runs checkpoint), run the command, start
+# the campaign again (detached, from a process that never held the lock), then release it.
+cmd_paused() {
+  (( $# )) || { echo "usage: $0 paused CMD [ARGS...]" >&2; exit 2; }
+  mkdir -p "$state"
+  exec 9>"$state/pause.lock"
+  flock 9
+  "$0" stop >/dev/null 2>&1
+  local i rc
+  for i in $(seq 1 120); do
+    pgrep -f "$state/.*bin/chute" >/dev/null || break
+    sleep 1
+  done
+  echo "run_campaign: stopped at $(date -u +%FT%TZ) for: $*" >&2
+  "$@" 9>&-; rc=$?
+  env -C "$state" bash -c 'exec 9>&-; setsid nohup "$0" run >> campaign.log 2>&1 < /dev/null &' \
+    "$here/run_campaign.sh" 9>&-
+  echo "run_campaign: resumed at $(date -u +%FT%TZ)" >&2
+  flock -u 9; exec 9>&-
+  return "$rc"
+}
+
 case "${1:-}" in
+  paused) shift; cmd_paused "$@" ;;
   stop) pkill -TERM -f "run_campaign.running.sh run" || true
         pkill -TERM -f "sweep run .* --out $state/" || true ;;
   install) cmd_install ;;
@@ -255,5 +281,5 @@ case "${1:-}" in
   status) cmd_status ;;
   export) cmd_export ;;
   publish) cmd_publish ;;
-  *) echo "usage: $0 install|run|stop|status|export|publish" >&2; exit 2 ;;
+  *) echo "usage: $0 install|run|stop|status|export|publish|paused CMD..." >&2; exit 2 ;;
 esac
