@@ -15,9 +15,26 @@ namespace chute::dem {
 /// entries[offsets[i], offsets[i + 1]), sorted by entry_less, with kx, ky the image in unwrapped
 /// coordinates (PairEntry). `expected`: about how many entries (the last list's), to reserve.
 /// Throws std::runtime_error when a transverse image index does not fit the entry.
+///
+/// With a sweep (WideList::build), the pairs that come that close at some point while each grain
+/// i moves by lambda dx[i] e_x, lambda in [0, 1]: the separation's x component runs from
+/// x_i - x_j to x_i - x_j + dx[i] - dx[j], and the pair is listed when the closest point of that
+/// segment is within the cut-off. `reach` bounds |dx[i] - dx[j]| for every pair whose y and z
+/// are within the cut-off, so the candidates lie within the cut-off plus reach in x.
+struct Sweep {
+  const double* dx = nullptr; ///< per grain; nullptr: no sweep
+  double reach = 0;
+};
 void cell_search(const Particles& p, const Periodicity& box, double skin, int threads,
                  std::size_t expected, std::vector<std::uint32_t>& offsets,
-                 std::vector<PairEntry>& entries);
+                 std::vector<PairEntry>& entries, const Sweep& sweep = {});
+
+/// For each grain m of `movers`, its pairs (m, k), k != m, within r_m + r_k + skin now (and the
+/// few within 1e-9 more: WideList::select's exact test decides), through the images of the 3 x 3
+/// columns around m, each as the higher grain's entry, as cell_search writes it; sorted by owner
+/// and entry_less, each once. False when an image index does not fit the entry.
+bool mover_search(const Particles& p, const Periodicity& box, double skin, int threads,
+                  const std::vector<std::uint32_t>& movers, std::vector<WideList::Extra>& extras);
 
 /// The list of grains [0, n) from `partners(i, mine)`, which writes grain i's entries to
 /// mine[0, count) (growing it as needed) and returns the count. Threads take contiguous ranges

@@ -145,7 +145,7 @@ void NeighbourList::rebuild(Particles& p, const Periodicity& box, double skin_, 
     std::vector<std::uint32_t> movers;
     std::vector<WideList::Extra> extras;
     if (!wide.usable(p, box, skin, threads, movers) ||
-        !wide.mover_pairs(p, box, skin, movers, extras)) {
+        !wide.mover_pairs(p, box, skin, threads, movers, extras)) {
       wide.build(p, box, skin + wide_margin, threads, entries.size() * 2);
       extras.clear();
     }

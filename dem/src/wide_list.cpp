@@ -22,9 +22,7 @@ constexpr double kFar = 1e4;
 /// The grains the list was made for, as far as its pairs depend on them: radii and ids, in order.
 std::uint64_t digest(const Particles& p) noexcept {
   std::uint64_t h = 0x9e3779b97f4a7c15ull ^ p.size();
-  const auto mix = [&h](std::uint64_t v) {
-    h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-  };
+  const auto mix = [&h](std::uint64_t v) { h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2); };
   for (std::size_t i = 0; i < p.size(); ++i) {
     std::uint64_t r;
     std::memcpy(&r, &p.r[i], sizeof r);
@@ -42,6 +40,7 @@ bool same_box(const Periodicity& a, const Periodicity& b) noexcept {
 
 void WideList::clear() noexcept {
   offsets.clear();
+  sweep.clear();
   entries.clear();
   x0.clear();
   img_x0.clear();
@@ -59,8 +58,9 @@ bool WideList::usable(const Particles& p, const Periodicity& b, double list_skin
   // Displacements in the unwrapped coordinates (a grain wrapped since has crossed a period, not
   // moved by one).
   const auto disp = [&](std::size_t i) {
-    return p.x[i] - x0[i] + Vec3{double(p.img_x[i] - img_x0[i]) * box.length,
-                                 double(p.img_y[i] - img_y0[i]) * box.width, 0.0};
+    return p.x[i] - x0[i] +
+           Vec3{double(p.img_x[i] - img_x0[i]) * box.length,
+                double(p.img_y[i] - img_y0[i]) * box.width, 0.0};
   };
   const auto cell_of = [&](std::size_t i) { return drift_cell(x0[i].y, x0[i].z, cell, columns); };
   // Each cell's mean streamwise displacement: any c_a serves the argument, the mean makes few
@@ -83,8 +83,8 @@ bool WideList::usable(const Particles& p, const Periodicity& b, double list_skin
         m.sum[c] += d.x;
         ++m.count[c];
         // NaN fails the comparison, so it counts as far.
-        m.far |= !(std::abs(d.x) + std::abs(d.y) + std::abs(d.z) < kFar &&
-                   std::abs(p.x[i].z) < kFar);
+        m.far |=
+            !(std::abs(d.x) + std::abs(d.y) + std::abs(d.z) < kFar && std::abs(p.x[i].z) < kFar);
       }
     }
   }
@@ -97,12 +97,16 @@ bool WideList::usable(const Particles& p, const Periodicity& b, double list_skin
   std::array<double, kDriftCells> shift;
   for (int c = 0; c < kDriftCells; ++c)
     shift[c] = part[0].count[c] ? part[0].sum[c] / part[0].count[c] : 0.0;
-  // Per cell a, the largest |c_a - c_b| over its occupied neighbours b (cells_within's: above,
+  // Per cell a, the largest eps_ab over its occupied neighbours b (cells_within's: above,
   // below, beside, the corners) and itself.
   std::array<double, kDriftCells> spread{};
+  // eps_ab: how far c_a - c_b lies from the swept segment [0, sweep_a - sweep_b] (the file's
+  // comment); without a sweep, |c_a - c_b|.
+  const bool swept = sweep.size() == std::size_t(kDriftCells);
   const auto pair = [&](int a, int c) {
     if (part[0].count[a] && part[0].count[c]) {
-      const double g = std::abs(shift[a] - shift[c]);
+      const double v = shift[a] - shift[c], w = swept ? sweep[a] - sweep[c] : 0.0;
+      const double g = std::max({0.0, std::min(0.0, w) - v, v - std::max(0.0, w)});
       spread[a] = std::max(spread[a], g), spread[c] = std::max(spread[c], g);
     }
   };
@@ -118,80 +122,108 @@ bool WideList::usable(const Particles& p, const Periodicity& b, double list_skin
       }
     }
   // Grain i of cell a is no mover when |d_i - c_a| <= lim_a = (S - s - spread_a)/2, so for two
-  // such grains of neighbouring cells |d_i - d_j| <= |d_i - c_a| + |c_a - c_b| + |c_b - d_j|
-  // <= S - s, less 1e-9, which covers the rounding of these sums and differences (coordinates
-  // below kFar). Transversely each moved at most lim_a <= (S - s)/2, so two grains within
+  // such grains of neighbouring cells d_i - d_j lies within |d_i - c_a| + eps_ab + |c_b - d_j|
+  // <= S - s of a point of the swept segment [0, sweep_a - sweep_b] (of 0 without a sweep), less
+  // 1e-9, which covers the rounding of these sums and differences (coordinates and sweeps below
+  // kFar). Transversely each moved at most lim_a <= (S - s)/2, so two grains within
   // r_i + r_j + s now were less than a cell apart in y and z: in neighbouring cells.
+  const std::size_t most_movers = std::max(kMaxMovers, std::size_t(double(n) * kMoverShare));
   for (std::size_t i = 0; i < n; ++i) {
     const int c = cell_of(i);
     const double lim = 0.5 * ((skin - list_skin) - spread[c] - 1e-9);
     Vec3 d = disp(i);
     d.x -= shift[c];
     if (!(lim > 0) || norm2(d) > lim * lim) {
-      if (movers.size() == kMaxMovers) return false;
+      if (movers.size() == most_movers) return false;
       movers.push_back(std::uint32_t(i));
     }
   }
-  // A mover's pairs are searched at the nearest image only: any other is half a period away.
-  if (!movers.empty() &&
-      (box.length < 3 * cell || (box.periodic_y && box.width < 3 * cell)))
-    return false;
   return true;
 }
 
-bool WideList::mover_pairs(const Particles& p, const Periodicity& b, double list_skin,
+bool WideList::mover_pairs(const Particles& p, const Periodicity& b, double list_skin, int threads,
                            const std::vector<std::uint32_t>& movers,
                            std::vector<Extra>& extras) const {
-  extras.clear();
-  const std::size_t n = p.size();
-  const double L = b.length, W = b.width;
-  for (const std::uint32_t m : movers)
-    for (std::uint32_t k = 0; k < n; ++k) {
-      if (k == m) continue;
-      const std::uint32_t i = std::max(m, k), j = std::min(m, k); // i lists the pair
-      // The image of j nearest to i (both wrapped into the box); cell_search's test on it.
-      const double ox = p.x[i].x - p.x[j].x, oy = p.x[i].y - p.x[j].y;
-      const int sx = ox > 0.5 * L ? 1 : ox < -0.5 * L ? -1 : 0;
-      const int sy = !b.periodic_y ? 0 : oy > 0.5 * W ? 1 : oy < -0.5 * W ? -1 : 0;
-      const double shift_x = sx * L, shift_y = sy * W;
-      const Vec3 xj{p.x[j].x + shift_x, p.x[j].y + shift_y, p.x[j].z};
-      const double cut = (p.r[i] + list_skin) + p.r[j];
-      if (!(norm2(p.x[i] - xj) < cut * cut)) continue;
-      const int ky = sy - p.img_y[j] + p.img_y[i];
-      if (ky != static_cast<std::int16_t>(ky)) return false;
-      PairEntry e;
-      e.j = j;
-      e.kx = sx - p.img_x[j] + p.img_x[i];
-      e.ky = static_cast<std::int16_t>(ky);
-      e.sx = std::int8_t(sx);
-      e.sy = std::int8_t(sy);
-      extras.push_back({i, e});
-    }
-  // Two movers find their pair twice.
-  const auto less = [](const Extra& a, const Extra& c) {
-    return a.owner != c.owner ? a.owner < c.owner : entry_less(a.entry, c.entry);
-  };
-  std::sort(extras.begin(), extras.end(), less);
-  extras.erase(std::unique(extras.begin(), extras.end(),
-                           [&](const Extra& a, const Extra& c) { return !less(a, c) && !less(c, a); }),
-               extras.end());
-  return true;
+  return mover_search(p, b, list_skin, threads, movers, extras);
 }
 
 void WideList::build(const Particles& p, const Periodicity& b, double wide_skin, int threads,
                      std::size_t expected) {
   clear(); // the old wide list is not read again: freed before the new one is made
-  cell_search(p, b, wide_skin, threads, expected, offsets, entries);
-  x0 = p.x;
-  img_x0 = p.img_x;
-  img_y0 = p.img_y;
   skin = wide_skin;
   box = b;
   cell = NeighbourList::cell_size(p, wide_skin);
-  columns = b.periodic_y ? 1
-                         : std::clamp(static_cast<int>(std::ceil(b.width / cell)), 1, kDriftColumns);
+  columns =
+      b.periodic_y ? 1 : std::clamp(static_cast<int>(std::ceil(b.width / cell)), 1, kDriftColumns);
+  double reach = 0;
+  make_sweep(p, reach);
+  std::vector<double> dx;
+  Sweep sw;
+  if (!sweep.empty()) {
+    dx.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      dx[i] = sweep[drift_cell(p.x[i].y, p.x[i].z, cell, columns)];
+    sw = {dx.data(), reach};
+  }
+  cell_search(p, b, wide_skin, threads, expected, offsets, entries, sw);
+  x0 = p.x;
+  img_x0 = p.img_x;
+  img_y0 = p.img_y;
   grains = digest(p);
   ++build_count;
+}
+
+void WideList::make_sweep(const Particles& p, double& reach) {
+  sweep.clear();
+  reach = 0;
+  if (!(sweep_reach > 0)) return;
+  // Each cell's mean v_x, relative to the bed's (only differences matter; this keeps them small).
+  std::vector<double> sum(kDriftCells, 0.0);
+  std::vector<std::uint32_t> count(kDriftCells, 0);
+  double total = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int c = drift_cell(p.x[i].y, p.x[i].z, cell, columns);
+    sum[c] += p.v[i].x;
+    ++count[c];
+    total += p.v[i].x;
+  }
+  if (p.size() == 0) return;
+  const double mean = total / double(p.size());
+  std::vector<double> u(kDriftCells, 0.0);
+  for (int c = 0; c < kDriftCells; ++c)
+    if (count[c]) u[c] = sum[c] / count[c] - mean;
+  // The largest difference of neighbouring occupied cells (usable()'s neighbours).
+  const auto largest = [&](const std::vector<double>& f) {
+    double g = 0;
+    const auto pair = [&](int a, int c) {
+      if (count[a] && count[c]) g = std::max(g, std::abs(f[a] - f[c]));
+    };
+    for (int iy = 0; iy < columns; ++iy)
+      for (int iz = 0; iz < kDriftRows; ++iz) {
+        const int c = iy * kDriftRows + iz;
+        if (iz + 1 < kDriftRows) pair(c, c + 1);
+        if (iy + 1 < columns) {
+          const int r = c + kDriftRows;
+          pair(c, r);
+          if (iz > 0) pair(c, r - 1);
+          if (iz + 1 < kDriftRows) pair(c, r + 1);
+        }
+      }
+    return g;
+  };
+  const double g = largest(u);
+  if (!(g > 0) || !std::isfinite(g)) return; // at rest, or a NaN velocity: no sweep
+  const double tau = sweep_reach / g;
+  for (double& v : u) v *= tau;
+  reach = largest(u);
+  double far = 0;
+  for (const double v : u) far = std::max(far, std::abs(v));
+  // cell_search lists the images -1, 0, 1 only while a cell plus the reach is under a period.
+  if (!(far < kFar) || !(cell + reach + 1e-6 < box.length)) {
+    reach = 0;
+    return;
+  }
+  sweep = std::move(u);
 }
 
 void WideList::select(const Particles& p, const Periodicity& b, double list_skin, int threads,

@@ -67,7 +67,7 @@ inline constexpr int kDriftRows = 32, kDriftColumns = 64, kDriftCells = kDriftRo
 inline int drift_cell(double y0, double z0, double cell, int columns) noexcept {
   const auto clamp = [](double v, int n) {
     const double s = std::floor(v);
-    return s <= 0.0 ? 0 : s >= n - 1 ? n - 1 : static_cast<int>(s);
+    return !(s > 0.0) ? 0 : s >= n - 1 ? n - 1 : static_cast<int>(s); // NaN: 0
   };
   return (columns > 1 ? clamp(y0 / cell, columns) : 0) * kDriftRows + clamp(z0 / cell, kDriftRows);
 }
