@@ -12,25 +12,14 @@
 #include <tuple>
 
 #include "chute/dem/neighbour_list.hpp"
+#include "wide_list_checks.hpp"
 
 using namespace chute;
 
 namespace {
 
-using Entry = std::tuple<std::uint32_t, std::uint32_t, int, int>; // i, j, sx, sy
-
-std::set<Entry> brute_force(const dem::Particles& p, const dem::Periodicity& box, double skin) {
-  std::set<Entry> out;
-  for (std::uint32_t i = 0; i < p.size(); ++i)
-    for (std::uint32_t j = 0; j < i; ++j)
-      for (int sx = -1; sx <= 1; ++sx)
-        for (int sy = box.periodic_y ? -1 : 0; sy <= (box.periodic_y ? 1 : 0); ++sy) {
-          const dem::Vec3 xj{p.x[j].x + sx * box.length, p.x[j].y + sy * box.width, p.x[j].z};
-          const double cut = p.r[i] + p.r[j] + skin;
-          if (norm2(p.x[i] - xj) < cut * cut) out.insert({i, j, sx, sy});
-        }
-  return out;
-}
+using Entry = test::WideEntry; // i, j, sx, sy
+using test::brute_force;
 
 /// Rebuilds the list (which wraps the positions) and compares it with the brute-force list of
 /// the wrapped positions; also each entry's unwrapped image index and the order within a grain.

@@ -1,6 +1,6 @@
 #pragma once
-// Shared by the wide list's tests (test_wide_list.cpp, test_wide_sweep.cpp): the brute-force
-// pair search, a dilated sheared bed, and a run of it checked at every rebuild.
+// Shared by the list tests (test_neighbour_list.cpp, test_wide_list.cpp, test_wide_sweep.cpp):
+// the brute-force pair search, a dilated sheared bed, and a run of it checked at every rebuild.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
