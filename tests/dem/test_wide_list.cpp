@@ -74,7 +74,9 @@ TEST_CASE("a grain far from its place at the wide list's build has its pairs fou
   CHECK(nl.wide.build_count == 1);
   nl.rebuild(p, box, 0.2, true, 1); // nothing moved: selected
   CHECK(nl.wide.build_count == 1);
-  p.x[17] = p.x[400]; // a jump (a grain put elsewhere): a mover, its pairs found by a search
+  const std::size_t far_one = p.size() - 3; // the bed holds 163 grains
+  REQUIRE(far_one > 100);
+  p.x[17] = p.x[far_one]; // a jump (a grain put elsewhere): a mover, its pairs found by a search
   p.x[17].z += 1.0;
   nl.rebuild(p, box, 0.2, true, 1);
   CHECK(nl.wide.build_count == 1);
