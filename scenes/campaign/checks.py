@@ -55,17 +55,27 @@ def read(path):
             "source_angle_deg": math.nan, "source": "", "source_path": "",
             "exported_from": text(f["provenance"].attrs.get("exported_from", "")),
         }
-        # Time to the steady verdict since this run's own start: a run that tripped went on
-        # stiffer (the tripped segments in /history, same angle); steady_since is of the last.
-        seg0 = 0.0
-        for g in (f["history"].values() if "history" in f else []):
-            a = g.attrs
-            if text(a.get("state", "")) == "tripped" and float(a.get("angle_deg", math.nan)) == r["angle_deg"]:
-                seg0 = max(seg0, float(a["time_offset"]) + float(a["continued_at"]))
-        r["t_steady"] = seg0 + r["steady_since"]
+        # Time to the steady verdict since this run's own start. A run that tripped went on
+        # stiffer: its tripped segments are in /history (same angle, state "tripped"), and
+        # steady_since is of the last segment. A continuation's origin is the first other
+        # source (another angle, or not a trip): its time since rest is where this run began,
+        # and the trips' time offsets count from the origin's rest.
+        hist = [f["history"][k].attrs for k in sorted(f["history"], key=lambda k: int(k[6:]))] \
+            if "history" in f else []
+        trips = [a for a in hist if text(a.get("state", "")) == "tripped"
+                 and float(a.get("angle_deg", math.nan)) == r["angle_deg"]]
+        origin = next((a for a in hist if not (text(a.get("state", "")) == "tripped"
+                       and float(a.get("angle_deg", math.nan)) == r["angle_deg"])), None)
+        began = float(origin["time_offset"]) + float(origin["continued_at"]) if origin is not None else 0.0
+        last = max((float(a["time_offset"]) + float(a["continued_at"]) for a in trips), default=began)
+        r["t_steady"] = last - began + r["steady_since"]
+        r["origin_angle_deg"] = float(origin["angle_deg"]) if origin is not None else math.nan
         if "initial" in f:
             ia = f["initial"].attrs
-            r["source_angle_deg"] = float(ia.get("angle_deg", math.nan))
+            # /initial of a continuation that tripped is its own tripped segment: the source
+            # is the origin in /history then.
+            r["source_angle_deg"] = (r["origin_angle_deg"] if np.isfinite(r["origin_angle_deg"])
+                                     else float(ia.get("angle_deg", math.nan)))
             r["source_path"] = text(ia.get("run_file", ""))
             r["source"] = os.path.basename(r["source_path"])
         for q in QUANTITIES:

@@ -40,10 +40,11 @@ run("H6_soft_theta20_r0000.h5", 20, 12.12, mub=0.40 + 0.0141, kn=2e5, spc=50)
 run("H6_soft_theta40_r0000.h5", 40, 77.7, kn=2e5, spc=50)
 run("H6_theta27_seed2.h5", 27, 32.0, seed=2)
 run("H6_theta27_seed3.h5", 27, 33.0, seed=3)
-# tripped at t = 50 + 100 since its start, then steady 100 later: 250 to steady; the 25 deg
-# source's own history does not count
-run("H6_cont_theta27_r0000.h5", 27, 31.1, src_angle=25,
-    history=[(27, "tripped", 50.0, 100.0), (25, "steady", 0.0, 900.0)])
+# From the 25 deg state at t = 900 since its rest (400 + 500); tripped 150 later (offsets count
+# from the origin's rest), then steady 100 into its last segment: 250 to steady. /initial is
+# its own tripped segment (27 deg), as a resume at another stiffness writes it.
+run("H6_cont_theta27_r0000.h5", 27, 31.1, src_angle=27,
+    history=[(27, "tripped", 900.0, 150.0), (25, "steady", 400.0, 500.0)])
 run("H6_cont_theta27_r0001.h5", 27, 31.0, regime="AC", src_angle=35)
 # errors against the stiffest, finest run: 2e4/20 +2 %, the others smaller
 err = {(2e4, 20): 0.02, (2e4, 50): 0.015, (5e4, 20): 0.01, (5e4, 50): 0.005, (2e5, 20): 0.002, (2e5, 50): 0.0}
@@ -77,7 +78,7 @@ check("1, 2, 3" in r and "32.000 ± 1.000" in r and "| 100.0 |" in r, "seeds at 
 c = t.split("## Continuation")[1].split("\n## ")[0]
 check("| 27° | 25° |" in c and "same state" in c, "continuation from 25°: same state")
 check([l for l in c.splitlines() if l.startswith("| 27° | 25° |")][0].endswith("| 100 → 250 |"),
-      "time to steady counts the tripped segment, not the source's history")
+      "time to steady counts the tripped segment from the continuation's start; source 25 deg")
 check("| 27° | 35° |" in c and "C → AC" in c and "**hysteresis**" in c, "continuation from 35°: another regime")
 a = t.split("## What accuracy costs")[1]
 check("Reference: `H6_cost_theta27_r0005.h5` (k_n 2e+05, 50 steps" in a, "cost reference: 2e5 at 50")
