@@ -205,6 +205,10 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
      << "#   grain-wall:  k_n " << num(w.kn) << ", k_t " << num(w.kt) << ", gamma_n "
      << num(w.gamma_n) << ", gamma_t " << num(w.gamma_t) << ", mu " << num(w.mu) << "\n";
   for (const auto& a : accepted) in << "# ACCEPTED DIFFERENCE (--accept) " << a << "\n";
+  // Ranks split the channel along x and y only: the grains lie stratified by gravity, so a
+  // split in z (LAMMPS's choice once a dilute bed is taller than wide) leaves one rank almost
+  // every grain (bench/results/2026-12-22-lammps-dilated.md: 2 ranks no faster than 1).
+  static constexpr const char* kProcessors = "processors      * * 1\n";
   // The start: a fresh run reads the packing; a resumed one its restart, which holds the box,
   // the grains, the pair style with its springs and the walls' springs (restored when their
   // fixes are given again under the same ids), not the neighbour and comm settings.
@@ -212,6 +216,7 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
   resume << in.str() << "# Resumes from a restart: lmp -in " << lammps::kResumeInput
          << " -var restart FILE -var first_segment K (chute dem run-lammps does this)\n"
          << "atom_modify     map array\n"
+         << kProcessors
          << "read_restart    ${restart}\n"
          << "comm_modify     vel yes\n";
   in << "units           lj\n"
@@ -219,6 +224,7 @@ LammpsExportReport export_lammps(const Scene& s, const std::string& dir_name,
      << "atom_modify     map array\n"
      << "boundary        p " << (s.periodic_y ? "p" : "f") << " m\n"
      << "comm_modify     vel yes\n"
+     << kProcessors
      << "read_data       " << lammps::kData << "\n"
      << "pair_style      gran/hooke/history " << num(g.kn) << " " << num(g.kt) << " "
      << num(g.gamma_n) << " " << num(g.gamma_t) << " " << num(g.mu) << " 1"

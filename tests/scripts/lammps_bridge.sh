@@ -65,6 +65,8 @@ cp -r "$W/export" "$W/np2"
 (cd "$W/np2" && "$MPIEXEC" -np 2 lmp -in in.chute.lmp -screen none) ||
   fail "LAMMPS (2 ranks) failed: $(tail -3 "$W/np2/log.lammps")"
 grep -q "Nprocs = 2" "$W/np2/lammps.info" || fail "the 2-rank run did not run on 2 ranks"
+grep -q "^processors  *\* \* 1$" "$W/export/in.chute.lmp" || fail "the input lets LAMMPS split the height"
+grep -q "by 1 MPI processor grid" "$W/np2/log.lammps" || fail "the 2 ranks split the height"
 for n in 1 2; do
   "$CHUTE" dem import-lammps "$W/np$n" -o "$W/np$n.h5" --quiet >/dev/null
 done
