@@ -19,6 +19,23 @@ namespace {
 /// the test leaves, 1e-9 of (S - s)/2.
 constexpr double kFar = 1e4;
 
+/// Calls f(a, c) for every pair of neighbouring drift cells, once each: the cell above, and in
+/// the next column the cells beside, below and above (cells_within's neighbours).
+template <class F>
+void neighbour_cells(int columns, F&& f) {
+  for (int iy = 0; iy < columns; ++iy)
+    for (int iz = 0; iz < kDriftRows; ++iz) {
+      const int c = iy * kDriftRows + iz;
+      if (iz + 1 < kDriftRows) f(c, c + 1);
+      if (iy + 1 < columns) {
+        const int r = c + kDriftRows;
+        f(c, r);
+        if (iz > 0) f(c, r - 1);
+        if (iz + 1 < kDriftRows) f(c, r + 1);
+      }
+    }
+}
+
 /// The grains the list was made for, as far as its pairs depend on them: radii and ids, in order.
 std::uint64_t digest(const Particles& p) noexcept {
   std::uint64_t h = 0x9e3779b97f4a7c15ull ^ p.size();
@@ -110,17 +127,7 @@ bool WideList::usable(const Particles& p, const Periodicity& b, double list_skin
       spread[a] = std::max(spread[a], g), spread[c] = std::max(spread[c], g);
     }
   };
-  for (int iy = 0; iy < columns; ++iy)
-    for (int iz = 0; iz < kDriftRows; ++iz) {
-      const int c = iy * kDriftRows + iz;
-      if (iz + 1 < kDriftRows) pair(c, c + 1);
-      if (iy + 1 < columns) {
-        const int r = c + kDriftRows;
-        pair(c, r);
-        if (iz > 0) pair(c, r - 1);
-        if (iz + 1 < kDriftRows) pair(c, r + 1);
-      }
-    }
+  neighbour_cells(columns, pair);
   // Grain i of cell a is no mover when |d_i - c_a| <= lim_a = (S - s - spread_a)/2, so for two
   // such grains of neighbouring cells d_i - d_j lies within |d_i - c_a| + eps_ab + |c_b - d_j|
   // <= S - s of a point of the swept segment [0, sweep_a - sweep_b] (of 0 without a sweep), less
@@ -198,17 +205,7 @@ void WideList::make_sweep(const Particles& p, double& reach) {
     const auto pair = [&](int a, int c) {
       if (count[a] && count[c]) g = std::max(g, std::abs(f[a] - f[c]));
     };
-    for (int iy = 0; iy < columns; ++iy)
-      for (int iz = 0; iz < kDriftRows; ++iz) {
-        const int c = iy * kDriftRows + iz;
-        if (iz + 1 < kDriftRows) pair(c, c + 1);
-        if (iy + 1 < columns) {
-          const int r = c + kDriftRows;
-          pair(c, r);
-          if (iz > 0) pair(c, r - 1);
-          if (iz + 1 < kDriftRows) pair(c, r + 1);
-        }
-      }
+    neighbour_cells(columns, pair);
     return g;
   };
   const double g = largest(u);
